@@ -1,0 +1,8 @@
+"""ROS plumbing shared by the omnibase nodes.
+
+- :mod:`omnibase_ros.parameters`: parameters declared once from a table of specs, with
+  descriptors (description, range, read-only) and a validating set-parameters callback.
+- :mod:`omnibase_ros.entry_point`: ``main()`` for a node: clean shutdown on SIGINT/SIGTERM with
+  a last action (a zero command, a finalized file) and a one-line error instead of a traceback.
+- :mod:`omnibase_ros.conversions`: yaw quaternions, stamps, finite-array checks.
+"""

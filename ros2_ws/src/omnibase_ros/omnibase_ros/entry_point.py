@@ -1,0 +1,57 @@
+"""The ``main()`` of an omnibase node: spin, stop cleanly, never end on a traceback for bad input."""
+from __future__ import annotations
+
+import signal
+import sys
+from collections.abc import Callable, Sequence
+from typing import Protocol
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+
+class StoppableNode(Protocol):
+    """A node that may have a last action before it is destroyed (a zero command, a closed file)."""
+
+    def get_logger(self): ...
+    def destroy_node(self) -> None: ...
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
+def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -> int:
+    """Create the node, spin it until SIGINT/SIGTERM, run its ``on_shutdown()``, return an exit code.
+
+    rclpy's own signal handlers would shut the context down before a node could publish its last
+    message, so SIGINT and SIGTERM raise KeyboardInterrupt here instead, and the context is shut
+    down after ``on_shutdown()``.  A ValueError while the node is built (an invalid parameter) is
+    logged as one line and gives exit code 2.
+    """
+    rclpy.init(args=list(args) if args is not None else None,
+               signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, _interrupt)
+    signal.signal(signal.SIGTERM, _interrupt)
+    node = None
+    code = 0
+    try:
+        node = make_node()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ValueError as error:
+        print(f'[ERROR] {error}', file=sys.stderr)
+        code = 2
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        if node is not None:
+            on_shutdown = getattr(node, 'on_shutdown', None)
+            if on_shutdown is not None and rclpy.ok():
+                on_shutdown()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

@@ -1,0 +1,149 @@
+"""Parameters declared once from a table, as ros2_controllers' parameter YAML does.
+
+Each :class:`ParameterSpec` carries type, default, description, range and whether it may change
+at run time.  :func:`declare_parameters` declares them all with descriptors, refuses invalid start
+values with a message naming the parameter, and installs a set-parameters callback that refuses
+invalid run-time changes with a reason (the node keeps its old value).
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+Validator = Callable[[Any], 'str | None']
+
+_TYPES = {
+    float: ParameterType.PARAMETER_DOUBLE,
+    int: ParameterType.PARAMETER_INTEGER,
+    bool: ParameterType.PARAMETER_BOOL,
+    str: ParameterType.PARAMETER_STRING,
+    list: ParameterType.PARAMETER_DOUBLE_ARRAY,
+}
+
+
+class ParameterValueError(ValueError):
+    """A parameter value a node refuses; the message names the parameter and the reason."""
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One declared parameter.
+
+    ``kind`` is ``float``, ``int``, ``bool``, ``str`` or ``list`` (a list of floats; a scalar is
+    accepted and broadcast by the node).  Numbers must lie in [``minimum``, ``maximum``]
+    (``exclusive_minimum`` makes the lower bound strict).  ``choices`` restricts strings.
+    ``read_only`` parameters are fixed after start.  ``check`` adds a node-specific rule returning
+    a reason string for a bad value, or None.
+    """
+
+    name: str
+    kind: type
+    default: Any
+    description: str
+    minimum: float | None = None
+    maximum: float | None = None
+    exclusive_minimum: bool = False
+    choices: tuple[str, ...] = ()
+    read_only: bool = False
+    check: Validator | None = None
+
+    def descriptor(self) -> ParameterDescriptor:
+        """The descriptor ``ros2 param describe`` shows."""
+        desc = ParameterDescriptor(name=self.name, type=_TYPES[self.kind], description=self.description,
+                                   read_only=self.read_only)
+        constraints = []
+        if self.choices:
+            constraints.append('one of: ' + ', '.join(self.choices))
+        if self.exclusive_minimum and self.minimum is not None:
+            constraints.append(f'> {self.minimum}')
+        desc.additional_constraints = '; '.join(constraints)
+        if self.kind in (float, list):
+            # Integers are accepted for doubles ('-p rate:=1000'), so typing is checked here.
+            desc.dynamic_typing = True
+            if self.kind is float and (self.minimum is not None or self.maximum is not None):
+                desc.floating_point_range = [FloatingPointRange(
+                    from_value=float(self.minimum if self.minimum is not None else -math.inf),
+                    to_value=float(self.maximum if self.maximum is not None else math.inf))]
+        elif self.kind is int and (self.minimum is not None or self.maximum is not None):
+            desc.integer_range = [IntegerRange(
+                from_value=int(self.minimum if self.minimum is not None else -2**63),
+                to_value=int(self.maximum if self.maximum is not None else 2**63 - 1))]
+        return desc
+
+    def coerce(self, value: Any) -> Any:
+        """The value in the spec's Python type, or ParameterValueError with the reason."""
+        value = self._typed(value)
+        numbers = value if self.kind is list else [value] if self.kind in (float, int) else []
+        for number in numbers:
+            self._check_range(number)
+        if self.choices and value not in self.choices:
+            raise ParameterValueError(f"{self.name}: '{value}' is not one of {', '.join(self.choices)}")
+        reason = self.check(value) if self.check else None
+        if reason:
+            raise ParameterValueError(f'{self.name}: {reason}')
+        return value
+
+    def _typed(self, value: Any) -> Any:
+        if self.kind is float and _is_number(value):
+            return float(value)
+        if self.kind is list:
+            items = list(value) if isinstance(value, (list, tuple)) or hasattr(value, 'tolist') else [value]
+            if items and all(_is_number(v) for v in items):
+                return [float(v) for v in items]
+        if self.kind in (int, bool, str) and type(value) is self.kind:
+            return value
+        raise ParameterValueError(f'{self.name}: expected {self.kind.__name__}, got {value!r}')
+
+    def _check_range(self, number: float) -> None:
+        if not math.isfinite(number) and not (self.maximum == math.inf and number == math.inf):
+            raise ParameterValueError(f'{self.name}: {number} is not a finite number')
+        low, high = self.minimum, self.maximum
+        if low is not None and (number < low or (self.exclusive_minimum and number == low)):
+            sign = '>' if self.exclusive_minimum else '>='
+            raise ParameterValueError(f'{self.name}: {number} is out of range (must be {sign} {low})')
+        if high is not None and number > high:
+            raise ParameterValueError(f'{self.name}: {number} is out of range (must be <= {high})')
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def declare_parameters(node: Node, specs: Sequence[ParameterSpec],
+                       on_change: Callable[[Mapping[str, Any]], None] | None = None) -> dict[str, Any]:
+    """Declare ``specs`` on ``node``; return their validated start values by name.
+
+    Raises ParameterValueError naming the first invalid start value.  At run time, a change that
+    fails validation is refused with the reason; accepted changes are passed to ``on_change`` as
+    ``{name: coerced value}`` after they are set.
+    """
+    by_name = {spec.name: spec for spec in specs}
+    values = {}
+    for spec in specs:
+        declared = node.declare_parameter(spec.name, spec.default, spec.descriptor())
+        values[spec.name] = spec.coerce(declared.value)
+    node.add_on_set_parameters_callback(lambda params: _validate(by_name, params))
+    if on_change is not None:
+        node.add_post_set_parameters_callback(
+            lambda params: on_change({p.name: by_name[p.name].coerce(p.value) for p in params
+                                      if p.name in by_name}))
+    return values
+
+
+def _validate(specs: Mapping[str, ParameterSpec], params: Iterable[Parameter]) -> SetParametersResult:
+    for param in params:
+        spec = specs.get(param.name)
+        if spec is None:
+            continue
+        try:
+            spec.coerce(param.value)
+        except ParameterValueError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+    return SetParametersResult(successful=True)
