@@ -94,12 +94,17 @@ build_workspace() {
 setup() {
   local mode
   mode=$(ros_mode)
+  mkdir -p "$WS"
+  # One set-up at a time: parallel runs (two terminals, CI and a developer) wait here.
+  exec 9> "$WS/.setup.lock"
+  flock 9
   install_packages "$mode"
   set +u
   # shellcheck disable=SC1091
   . "$ROOT/env.sh"
   set -u
   build_workspace
+  exec 9>&-
   set +u
   # shellcheck disable=SC1091
   . "$ROOT/env.sh"
