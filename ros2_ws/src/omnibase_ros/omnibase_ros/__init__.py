@@ -5,4 +5,6 @@
 - :mod:`omnibase_ros.entry_point`: ``main()`` for a node: clean shutdown on SIGINT/SIGTERM with
   a last action (a zero command, a finalized file) and a one-line error instead of a traceback.
 - :mod:`omnibase_ros.conversions`: yaw quaternions, stamps, finite-array checks.
+- :mod:`omnibase_ros.processes`: start installed executables as `ros2 run` does, each in its
+  own process group, and stop the whole group.
 """
