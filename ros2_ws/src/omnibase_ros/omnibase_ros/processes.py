@@ -61,7 +61,7 @@ class NodeProcess:
                  log_path: Path | None = None, env: Mapping[str, str] | None = None) -> None:
         self.command = [str(executable(package, name)), *args,
                         *ros_arguments(params, remaps, namespace, params_file)]
-        log_dir = Path(os.environ.get('ROS_LOG_DIR') or Path.cwd())
+        log_dir = Path(os.environ.get('ROS_LOG_DIR') or Path.home() / '.ros' / 'log')
         self.log_path = log_path or log_dir / f'{name}-{time.monotonic_ns()}.out'
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         self._log = open(self.log_path, 'w+b')

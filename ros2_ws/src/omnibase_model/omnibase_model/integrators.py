@@ -1,0 +1,395 @@
+r"""Fixed-step integrators of the port-Hamiltonian model (16)-(21).
+
+:class:`MidpointIntegrator` applies the implicit midpoint rule
+
+.. math:: x_{k+1} = x_k + \Delta t\, f\big(\tfrac12(x_k + x_{k+1}), u_k\big)
+
+to :math:`x = [q; \tilde p]` and to the wheel angles (:math:`\dot\theta_r = G^T \dot q`),
+and solves it without iteration. The yaw momentum decouples because the third row of G is
+:math:`[L/r, L/r, L/r]` and :math:`b G G^T = \mathrm{diag}(c_{xy}, c_{xy}, c_\varphi)` is
+constant, with :math:`c_{xy} = 3b/(2r^2)`, :math:`c_\varphi = 3bL^2/r^2`:
+
+.. math::
+    p_{3,k+1} = p_{3,k} + \Delta t\,(f_3 - c_\varphi \omega_m), \quad
+    \omega_m = \frac{p_{3,k} + p_{3,k+1}}{2 M_{33}}, \quad
+    f_3 = \tau_e + \tfrac{L}{r}(\tau_1 + \tau_2 + \tau_3)
+
+is linear in :math:`p_{3,k+1}`; then :math:`\varphi_m = \varphi_k + \tfrac{\Delta t}2 \omega_m`
+fixes :math:`G(\varphi_m)` and :math:`C(\omega_m)`, and the planar midpoint momentum
+:math:`p_m` solves the 2x2 system
+
+.. math::
+    \Big(1 + \frac{\Delta t\, c_{xy}}{2 M_{11}}\Big) p_m
+    + \frac{\Delta t\, k\, \omega_m}{2 M_{11}} \begin{bmatrix} p_{m,2} \\ -p_{m,1}\end{bmatrix}
+    = p_k + \frac{\Delta t}{2}\big(h_{e,xy} + G_{xy}(\varphi_m)\tau\big),
+    \qquad k = \frac{3 J_r}{2 r^2}
+
+with :math:`p_{k+1} = 2 p_m - p_k`. Since H is quadratic and C skew, each step satisfies
+exactly (to round-off) the discrete passivity balance
+
+.. math:: H_{k+1} - H_k = \Delta t\,\big(u_k^T y_m - b\,|\Omega_{r,m}|^2\big)
+
+with :math:`y_m = [\dot q_m; \Omega_{r,m}]` at the midpoint. The method is of order 2.
+
+The rotation G(phi_m) is evaluated at phi_m reduced to [-pi, pi] by a two-part 2 pi (the
+C library's sine and cosine are about twice as fast there); phi itself is not wrapped.
+
+The fast calls (:meth:`MidpointIntegrator.step`, :meth:`BatchMidpointIntegrator.step`) do
+not validate: callers (the simulator node) validate a state or an input once, when it
+arrives, with :func:`omnibase_model.validation.validate_state` and
+:func:`omnibase_model.validation.validate_input`. :meth:`MidpointIntegrator.step_array`
+validates and is the convenient call.
+
+The state of one base is 9 floats ``[x, y, phi, p1, p2, p3, theta1, theta2, theta3]``
+(m, m, rad, kg m/s, kg m/s, kg m^2/s, rad, rad, rad), momentum in the fixed frame; the
+input is ``u = [F_ex, F_ey, tau_e, tau1, tau2, tau3]`` (N, N, N m, N m, N m, N m), held
+over the step. Torques are applied as given (no saturation).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import MutableSequence, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .exceptions import InputError, ParameterError
+from .parameters import BaseParameters
+from .port_hamiltonian import state_derivative
+from .validation import INPUT_SIZE, STATE_SIZE, as_array, as_vector
+
+__all__ = ['BatchMidpointIntegrator', 'MidpointIntegrator', 'StepResult', 'rk4_step']
+
+Array = NDArray[np.float64]
+
+_TWO_PI_HI = 4.0 * 1.57079632673412561417e00  # 4 * fdlibm pio2_1 (33 bits)
+_ROUND = 6755399441055744.0  # 1.5 * 2^52: (x + _ROUND) - _ROUND rounds x half-to-even, like rint
+_TWO_PI_LO = 4.0 * 6.07710050650619224932e-11  # 4 * fdlibm pio2_1t
+
+
+class StepResult(NamedTuple):
+    """Result of :meth:`MidpointIntegrator.step_array`."""
+
+    x: Array
+    """PH state [x, y, phi, p1, p2, p3] after the step, shape (6,)."""
+    theta: Array
+    """Wheel angles after the step (rad), shape (3,)."""
+    supplied_energy: float
+    r"""Energy supplied through the ports over the step, :math:`\Delta t\, u^T y_m` (J)."""
+    dissipated_energy: float
+    r"""Energy lost in wheel friction over the step, :math:`\Delta t\, b |\Omega_{r,m}|^2` (J)."""
+
+
+class _Constants(NamedTuple):
+    """Step constants from the parameters and dt (names as in the module docstring)."""
+
+    dt: float
+    half_dt: float
+    a3: float  # p3_{k+1} = a3 p3_k + b3 f3
+    b3: float
+    half_inv_m33: float  # 1 / (2 M33)
+    one_plus_a: float  # 1 + dt c_xy / (2 M11)
+    one_plus_a_sq: float
+    beta: float  # dt k / (2 M11)
+    inv_m11: float
+    two_m11: float
+    l_over_r: float
+    sqrt3_half_inv_r: float
+    dt_l_over_r: float
+    half_dt_inv_r: float
+    sqrt3_half_dt_inv_r: float
+    b_over_dt: float
+    inv_r: float
+    inv_two_pi: float
+    two_pi_hi: float  # 2 pi = two_pi_hi + two_pi_lo, k * two_pi_hi exact for |k| < 2^20
+    two_pi_lo: float
+
+    @classmethod
+    def build(cls, params: BaseParameters, dt: float) -> _Constants:
+        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (math.isfinite(dt) and dt > 0):
+            raise ParameterError('dt', dt, 'must be a finite number > 0')
+        dt = float(dt)
+        r, L, b = params.wheel_radius, params.base_radius, params.wheel_friction
+        m11, _, m33 = params.mass_matrix_diagonal
+        c_xy, _, c_phi = params.damping_diagonal
+        alpha3 = dt * c_phi / (2.0 * m33)
+        one_plus_a = 1.0 + dt * c_xy / (2.0 * m11)
+        s3 = 0.5 * math.sqrt(3.0) / r
+        return cls(
+            dt=dt,
+            half_dt=0.5 * dt,
+            a3=(1.0 - alpha3) / (1.0 + alpha3),
+            b3=dt / (1.0 + alpha3),
+            half_inv_m33=0.5 / m33,
+            one_plus_a=one_plus_a,
+            one_plus_a_sq=one_plus_a * one_plus_a,
+            beta=dt * params.coriolis_coefficient / (2.0 * m11),
+            inv_m11=1.0 / m11,
+            two_m11=2.0 * m11,
+            l_over_r=L / r,
+            sqrt3_half_inv_r=s3,
+            dt_l_over_r=dt * L / r,
+            half_dt_inv_r=0.5 * dt / r,
+            sqrt3_half_dt_inv_r=dt * s3,
+            b_over_dt=b / dt,
+            inv_r=1.0 / r,
+            inv_two_pi=1.0 / (2.0 * math.pi),
+            two_pi_hi=_TWO_PI_HI,
+            two_pi_lo=_TWO_PI_LO,
+        )
+
+
+class MidpointIntegrator:
+    """Implicit midpoint rule for one base, solved in closed form (see the module docstring).
+
+    Parameters
+    ----------
+    params : BaseParameters
+    dt : float
+        Step (s), > 0.
+    """
+
+    def __init__(self, params: BaseParameters, dt: float) -> None:
+        self.params = params
+        self._c = _Constants.build(params, dt)
+
+    @property
+    def dt(self) -> float:
+        """Step (s)."""
+        return self._c.dt
+
+    def step(self, state: MutableSequence[float], u: Sequence[float]) -> tuple[float, float]:
+        """Advance ``state`` (9 floats, updated in place) by one step under the input ``u``.
+
+        Not validated (hot path); about 1.5-3 microseconds in CPython 3.11.
+
+        Returns
+        -------
+        supplied_energy, dissipated_energy : float
+            :math:`\\Delta t\\, u^T y_m` and :math:`\\Delta t\\, b |\\Omega_{r,m}|^2` (J).
+        """
+        (dt, hdt, a3, b3, hm33, opa, opa2, beta, im11, two_m11,
+         lr, s3r, dlr, hdir, s3dr, bdt, ir, i2pi, pi2h, pi2l) = self._c
+        x, y, phi, p1, p2, p3, th1, th2, th3 = state
+        fex, fey, te, t1, t2, t3 = u
+        # yaw row: linear in p3_{k+1}
+        f3 = (t1 + t2 + t3) * lr + te
+        p3n = p3 * a3 + f3 * b3
+        w = (p3 + p3n) * hm33  # midpoint yaw rate
+        h = w * hdt
+        phim = phi + h
+        turns = (phim * i2pi + _ROUND) - _ROUND  # reduce to [-pi, pi]: libm is faster there
+        phir = (phim - turns * pi2h) - turns * pi2l
+        c = math.cos(phir)
+        s = math.sin(phir)
+        # E^T tau in the chassis frame, rotated to the fixed frame: G(phi_m) tau (4)
+        ex = ((t1 + t3) * 0.5 - t2) * ir
+        ey = (t1 - t3) * s3r
+        fx = c * ex - s * ey + fex
+        fy = s * ex + c * ey + fey
+        z1 = fx * hdt + p1
+        z2 = fy * hdt + p2
+        # planar 2x2 solve; v = p_m / M11
+        bb = w * beta
+        inv = im11 / (bb * bb + opa2)
+        vx = (z1 * opa - bb * z2) * inv
+        vy = (z1 * bb + z2 * opa) * inv
+        # chassis-frame midpoint twist, wheel rates Omega = E eta (1)
+        ehx = c * vx + s * vy
+        ehy = c * vy - s * vx
+        lw = w * dlr
+        hx = ehx * hdir
+        qy = ehy * s3dr
+        d1 = lw + hx + qy
+        d2 = lw - (hx + hx)
+        d3 = lw + hx - qy
+        state[:] = (
+            x + vx * dt, y + vy * dt, phim + h,
+            vx * two_m11 - p1, vy * two_m11 - p2, p3n,
+            th1 + d1, th2 + d2, th3 + d3,
+        )
+        supplied = (fx * vx + fy * vy + f3 * w) * dt
+        return supplied, (d1 * d1 + d2 * d2 + d3 * d3) * bdt
+
+    def step_array(self, x: ArrayLike, theta: ArrayLike, u: ArrayLike) -> StepResult:
+        """Validated step from arrays: ``x`` (6,) PH state, ``theta`` (3,) wheel angles, ``u`` (6,)."""
+        state = as_vector(x, 'x', 6).tolist() + as_vector(theta, 'theta', 3).tolist()
+        supplied, dissipated = self.step(state, as_vector(u, 'u', INPUT_SIZE).tolist())
+        return StepResult(np.array(state[:6]), np.array(state[6:]), supplied, dissipated)
+
+
+def rk4_step(params: BaseParameters, x: ArrayLike, u: ArrayLike, dt: float) -> Array:
+    r"""One classical Runge-Kutta step of :func:`~omnibase_model.port_hamiltonian.state_derivative`.
+
+    A slow, explicit reference (order 4, not passive), shape (6,).
+    """
+    x = as_vector(x, 'x', 6)
+    k1 = state_derivative(params, x, u)
+    k2 = state_derivative(params, x + 0.5 * dt * k1, u)
+    k3 = state_derivative(params, x + 0.5 * dt * k2, u)
+    k4 = state_derivative(params, x + dt * k3, u)
+    return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+
+class BatchMidpointIntegrator:
+    """The midpoint step of :class:`MidpointIntegrator` for N bases at once, with numpy.
+
+    All bases share ``params`` and ``dt``. The state lives in :attr:`state`, a
+    component-major (9, N) array ``[x, y, phi, p1, p2, p3, theta1, theta2, theta3]``
+    (contiguous rows, so every operation streams); :meth:`states` and :meth:`set_states`
+    convert to and from the (N, 9) layout of the single-base state. Work buffers are
+    preallocated; :meth:`step` allocates nothing and updates :attr:`state` in place, with
+    the same floating-point operations, in the same order, as :meth:`MidpointIntegrator.step`.
+
+    Parameters
+    ----------
+    params : BaseParameters
+    dt : float
+        Step (s), > 0.
+    states : array_like, shape (N, 9)
+        Initial states (validated).
+    threads : int
+        Threads that share the columns (numpy releases the GIL inside each operation).
+        Default 1: on a 2-core machine that also runs other work, two threads measured
+        slower; try 2 on an idle multi-core machine with large N. Call :meth:`close`
+        when done with a multi-thread integrator.
+    """
+
+    _WORK_ROWS = 17
+    _SCALAR_MAX = 8
+
+    def __init__(self, params: BaseParameters, dt: float, states: ArrayLike, threads: int = 1) -> None:
+        self.params = params
+        self._c = _Constants.build(params, dt)
+        initial = as_array(states, 'states', (None, STATE_SIZE))
+        n = initial.shape[0]
+        self.state: Array = np.array(initial.T, order='C')
+        """Component-major state, shape (9, N), updated in place by :meth:`step`."""
+        self.supplied_energy: Array = np.zeros(n)
+        """Per-base supplied energy of the last step run with ``energies=True`` (J)."""
+        self.dissipated_energy: Array = np.zeros(n)
+        """Per-base dissipated energy of the last step run with ``energies=True`` (J)."""
+        self._work = np.zeros((self._WORK_ROWS, n))
+        if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+            raise ParameterError('threads', threads, 'must be an integer >= 1')
+        bounds = np.linspace(0, n, threads + 1).astype(int)
+        self._chunks = [
+            ((lo, hi), self.state[:, lo:hi], self._work[:, lo:hi], self.supplied_energy[lo:hi], self.dissipated_energy[lo:hi])
+            for lo, hi in zip(bounds[:-1], bounds[1:])
+        ]
+        self._pool = ThreadPoolExecutor(threads - 1) if threads > 1 else None
+        # few bases: the scalar step per base beats numpy's per-call overhead
+        self._scalar = MidpointIntegrator(params, dt) if n <= self._SCALAR_MAX else None
+
+    def close(self) -> None:
+        """Stop the worker threads (if any); the integrator then runs on one thread."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+    @property
+    def n(self) -> int:
+        """Number of bases."""
+        return self.state.shape[1]
+
+    @property
+    def dt(self) -> float:
+        """Step (s)."""
+        return self._c.dt
+
+    def states(self) -> Array:
+        """Copy of the states in the single-base layout, shape (N, 9)."""
+        return self.state.T.copy()
+
+    def set_states(self, states: ArrayLike) -> None:
+        """Replace the states (validated), shape (N, 9)."""
+        self.state[...] = as_array(states, 'states', (self.n, STATE_SIZE)).T
+
+    def step(self, u: Array, energies: bool = False) -> None:
+        """Advance every base by one step under its input row ``u[i]``, shape (N, 6).
+
+        ``u`` must be a float64 array of finite values (not checked beyond its shape). With
+        ``energies=True`` the per-base supplied and dissipated energies of the step are
+        written to :attr:`supplied_energy` and :attr:`dissipated_energy`.
+        """
+        if u.shape != (self.n, INPUT_SIZE):
+            raise InputError('u', f'shape {u.shape}, expected ({self.n}, {INPUT_SIZE})')
+        if self._scalar is not None:
+            self._step_scalar(u, energies)
+            return
+        u_t = u.T
+        if self._pool is None:
+            _midpoint_kernel(self._c, self.state, self._work, u_t, energies, self.supplied_energy, self.dissipated_energy)
+            return
+        jobs = [
+            self._pool.submit(_midpoint_kernel, self._c, st, wk, u_t[:, lo:hi], energies, sup, dis)
+            for (lo, hi), st, wk, sup, dis in self._chunks[1:]
+        ]
+        (lo, hi), st, wk, sup, dis = self._chunks[0]
+        _midpoint_kernel(self._c, st, wk, u_t[:, lo:hi], energies, sup, dis)
+        for job in jobs:
+            job.result()
+
+    def _step_scalar(self, u: Array, energies: bool) -> None:
+        st, step = self.state, self._scalar.step  # type: ignore[union-attr]
+        for i, u_i in enumerate(u.tolist()):
+            row = st[:, i].tolist()
+            supplied, dissipated = step(row, u_i)
+            st[:, i] = row
+            if energies:
+                self.supplied_energy[i], self.dissipated_energy[i] = supplied, dissipated
+
+
+def _midpoint_kernel(
+    k: _Constants, st: Array, wk: Array, u_t: Array, energies: bool, sup: Array, dis: Array
+) -> None:
+    """The step of :meth:`MidpointIntegrator.step` as in-place array operations on (., n) views."""
+    (dt, hdt, a3, b3, hm33, opa, opa2, beta, im11, two_m11,
+     lr, s3r, dlr, hdir, s3dr, bdt, ir, i2pi, pi2h, pi2l) = k
+    mul, add, sub = np.multiply, np.add, np.subtract
+    fex, fey, te, t1, t2, t3 = u_t
+    p3, phi = st[5], st[2]
+    f3, p3n, w, h, phim, c, s, t0, bb, inv = wk[:10]
+    fxy, ex, ey, z = wk[10:12], wk[10], wk[11], wk[12:14]
+    v, vx, vy, eh = wk[14:16], wk[14], wk[15], wk[10:12]
+    d, d1, d2, d3, lw = wk[12:15], wk[12], wk[13], wk[14], wk[16]
+    # yaw row
+    add(t1, t2, out=f3); add(f3, t3, out=f3); mul(f3, lr, out=f3); add(f3, te, out=f3)
+    mul(p3, a3, out=p3n); mul(f3, b3, out=t0); add(p3n, t0, out=p3n)
+    add(p3, p3n, out=w); mul(w, hm33, out=w)
+    mul(w, hdt, out=h); add(phi, h, out=phim)
+    mul(phim, i2pi, out=c); np.rint(c, out=c)
+    mul(c, pi2h, out=s); sub(phim, s, out=s); mul(c, pi2l, out=c); sub(s, c, out=t0)
+    np.cos(t0, out=c); np.sin(t0, out=s)
+    # G(phi_m) tau + h_e, planar
+    add(t1, t3, out=ex); mul(ex, 0.5, out=ex); sub(ex, t2, out=ex); mul(ex, ir, out=ex)
+    sub(t1, t3, out=ey); mul(ey, s3r, out=ey)
+    mul(c, ex, out=z[0]); mul(s, ey, out=t0); sub(z[0], t0, out=z[0]); add(z[0], fex, out=z[0])
+    mul(s, ex, out=z[1]); mul(c, ey, out=t0); add(z[1], t0, out=z[1]); add(z[1], fey, out=z[1])
+    if energies:
+        fxy[...] = z  # keep the force for the energies
+    mul(z, hdt, out=z); add(z, st[3:5], out=z)
+    # planar 2x2 solve, v = p_m / M11
+    mul(w, beta, out=bb); mul(bb, bb, out=inv); add(inv, opa2, out=inv); np.divide(im11, inv, out=inv)
+    mul(z[0], opa, out=vx); mul(bb, z[1], out=t0); sub(vx, t0, out=vx); mul(vx, inv, out=vx)
+    mul(z[0], bb, out=vy); mul(z[1], opa, out=t0); add(vy, t0, out=vy); mul(vy, inv, out=vy)
+    if energies:
+        mul(fxy[0], vx, out=sup); mul(fxy[1], vy, out=t0); add(sup, t0, out=sup)
+        mul(f3, w, out=t0); add(sup, t0, out=sup); mul(sup, dt, out=sup)
+    # posture and momentum updates
+    mul(v, dt, out=z); add(st[0:2], z, out=st[0:2]); add(phim, h, out=phi)
+    mul(v, two_m11, out=z); sub(z, st[3:5], out=st[3:5]); p3[...] = p3n
+    # chassis twist and wheel angle increments d = dt E eta_m
+    mul(c, vx, out=eh[0]); mul(s, vy, out=t0); add(eh[0], t0, out=eh[0])
+    mul(c, vy, out=eh[1]); mul(s, vx, out=t0); sub(eh[1], t0, out=eh[1])
+    mul(w, dlr, out=lw); mul(eh[0], hdir, out=h); mul(eh[1], s3dr, out=c)
+    add(lw, h, out=d1); sub(d1, c, out=d3); add(d1, c, out=d1)
+    add(h, h, out=d2); sub(lw, d2, out=d2)
+    add(st[6:9], d, out=st[6:9])
+    if energies:
+        mul(d1, d1, out=dis); mul(d2, d2, out=t0); add(dis, t0, out=dis)
+        mul(d3, d3, out=t0); add(dis, t0, out=dis); mul(dis, bdt, out=dis)

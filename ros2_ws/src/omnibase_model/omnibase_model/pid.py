@@ -1,0 +1,301 @@
+r"""PID velocity control of the wheels and its Lyapunov function (Sec. IV of the paper).
+
+.. math::
+
+    \tau = -K_P \tilde\Omega_r - K_I \tilde\theta_r - K_D \dot{\tilde\Omega}_r, \qquad
+    \tilde\Omega_r = \Omega_r - \Omega_r^*, \qquad \tilde\theta_r = \int \tilde\Omega_r\,dt
+
+with the reference :math:`\Omega_r^* = G(q)^T \dot q^*` (fixed-frame command) or
+:math:`\Omega_r^* = E\eta^*` (chassis-frame command), and the Lyapunov candidate
+
+.. math::
+
+    V = \tfrac12 \tilde\theta_r^T K_I \tilde\theta_r + \tfrac12 \tilde\Omega_r^T K_D \tilde\Omega_r
+        + \tfrac12 \tilde p^T M^{-1} \tilde p .
+
+With :math:`\Omega_r^* = 0` and :math:`h_e = 0` the closed loop gives
+:math:`\dot V = -\tilde\Omega_r^T K_P \tilde\Omega_r - b\,\tilde\Omega_r^T\tilde\Omega_r`
+(the paper has b = 0): the D term acts as added wheel inertia, see :func:`closed_loop_derivative`.
+
+:class:`WheelVelocityPid` is the sampled law, with the practical options a controller node
+needs: torque saturation, conditional-integration anti-windup, derivative on the measurement
+through a first-order low-pass, bumpless gain changes. It takes plain arrays and ``dt`` in
+seconds, never ROS time.
+
+Source: the paper in ``/work/shared/seed`` (Sec. IV, Fig. 5).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .exceptions import InputError, ParameterError
+from .kinematics import chassis_to_wheel_rates, input_matrix, input_matrix_rate, world_to_wheel_rates
+from .newton import coriolis_matrix, mass_matrix
+from .parameters import BaseParameters
+from .validation import as_vector
+
+__all__ = [
+    'PidGains',
+    'PidOutput',
+    'WheelVelocityPid',
+    'closed_loop_derivative',
+    'lyapunov',
+    'lyapunov_rate',
+    'reference_from_chassis',
+    'reference_from_world',
+]
+
+Array = NDArray[np.float64]
+Triple = tuple[float, float, float]
+
+
+def _positive_triple(field: str, value: object, *, allow_inf: bool = False) -> Triple:
+    """``value`` as 3 positive floats (a scalar is broadcast); ParameterError naming ``field``."""
+    items = [value] * 3 if isinstance(value, numbers.Real) else value
+    try:
+        entries = list(items)  # type: ignore[call-overload]
+    except TypeError:
+        raise ParameterError(field, value, 'must be a real number or 3 real numbers') from None
+    if len(entries) != 3 or any(isinstance(x, bool) or not isinstance(x, numbers.Real) for x in entries):
+        raise ParameterError(field, value, 'must be a real number or 3 real numbers')
+    floats = [float(x) for x in entries]
+    if not all(x > 0.0 and (allow_inf or math.isfinite(x)) for x in floats):
+        raise ParameterError(field, value, 'entries must be > 0' + ('' if allow_inf else ' and finite'))
+    return (floats[0], floats[1], floats[2])
+
+
+@dataclasses.dataclass(frozen=True)
+class PidGains:
+    """Diagonal gains of the wheel PID, one entry per wheel (joint order of E).
+
+    Attributes
+    ----------
+    kp : tuple of 3 float
+        K_P (N m s/rad), > 0, finite.
+    ki : tuple of 3 float
+        K_I (N m/rad), > 0, finite.
+    kd : tuple of 3 float
+        K_D (N m s^2/rad, an added wheel inertia), > 0, finite.
+
+    A scalar is broadcast to the three wheels; anything else raises
+    :class:`~omnibase_model.exceptions.ParameterError` naming the field.
+    """
+
+    kp: Triple
+    ki: Triple
+    kd: Triple
+
+    def __post_init__(self) -> None:
+        for field in ('kp', 'ki', 'kd'):
+            object.__setattr__(self, field, _positive_triple(field, getattr(self, field)))
+
+    def matrices(self) -> tuple[Array, Array, Array]:
+        """(K_P, K_I, K_D) as 3x3 diagonal matrices."""
+        return np.diag(self.kp), np.diag(self.ki), np.diag(self.kd)
+
+
+class PidOutput(NamedTuple):
+    """Result of :meth:`WheelVelocityPid.update`; arrays of shape (3,)."""
+
+    torque: Array
+    """Wheel torques to apply (N m), saturated."""
+    error: Array
+    """Omega~ = measured - reference (rad/s)."""
+    integral: Array
+    """theta~ after this update (rad)."""
+    derivative: Array
+    """Filtered rate of the measured wheel speeds used by the D term (rad/s^2)."""
+    saturated: NDArray[np.bool_]
+    """True where the law asked for more than the limit (before or after the anti-windup hold)."""
+
+
+def reference_from_world(params: BaseParameters, phi: float, qdot_ref: ArrayLike) -> Array:
+    r"""Wheel-rate reference for a fixed-frame command: :math:`\Omega_r^* = G(q)^T \dot q^*` (rad/s)."""
+    return world_to_wheel_rates(params, float(phi), as_vector(qdot_ref, 'qdot_ref', 3))
+
+
+def reference_from_chassis(params: BaseParameters, eta_ref: ArrayLike) -> Array:
+    r"""Wheel-rate reference for a chassis-frame command (``cmd_vel``): :math:`\Omega_r^* = E\eta^*` (rad/s)."""
+    return chassis_to_wheel_rates(params, as_vector(eta_ref, 'eta_ref', 3))
+
+
+class WheelVelocityPid:
+    r"""Sampled wheel-velocity PID of Sec. IV with saturation, anti-windup and a filtered D term.
+
+    One :meth:`update` with measured rates :math:`\Omega_k`, reference :math:`\Omega^*_k`
+    and step :math:`\Delta t` computes
+
+    .. math::
+
+        e_k &= \Omega_k - \Omega^*_k, \qquad \theta_k = \theta_{k-1} + e_k \Delta t \\
+        d_k &= d_{k-1} + \frac{\Delta t}{T_f + \Delta t}\Big(\frac{\Omega_k - \Omega_{k-1}}{\Delta t}
+               - d_{k-1}\Big), \qquad d_0 = 0 \\
+        \tau_k &= \mathrm{sat}\big(-K_P e_k - K_I \theta_k - K_D d_k\big)
+
+    - Derivative on the measurement: :math:`d` estimates :math:`\dot\Omega_r`, which equals
+      :math:`\dot{\tilde\Omega}_r` for a constant reference and gives no kick on reference
+      steps. :math:`T_f` (``derivative_time_constant``, s) is a backward-Euler first-order
+      low-pass; 0 leaves the difference quotient unfiltered. The first update has no previous
+      sample and uses :math:`d = 0`.
+    - Saturation: each torque is clipped to :math:`\pm` ``torque_limit`` (N m, scalar or 3).
+    - Anti-windup (``anti_windup=True``, conditional integration): for a wheel whose
+      unsaturated torque is beyond the limit, the step's integration is skipped when it would
+      push that torque further out (:math:`e_k` and the torque of opposite signs); it
+      proceeds when it brings the torque back.
+    - Bumpless gain change: :meth:`set_gains` rescales :math:`\theta` so that
+      :math:`K_I\theta` is unchanged; the P and D terms change by the gain change times the
+      current error and rate (nothing at a steady state).
+    """
+
+    def __init__(
+        self,
+        gains: PidGains,
+        *,
+        torque_limit: float | ArrayLike = math.inf,
+        anti_windup: bool = True,
+        derivative_time_constant: float = 0.0,
+    ) -> None:
+        if not isinstance(gains, PidGains):
+            raise ParameterError('gains', gains, 'must be a PidGains')
+        limit_value = torque_limit.tolist() if isinstance(torque_limit, np.ndarray) else torque_limit
+        self._limit = np.array(_positive_triple('torque_limit', limit_value, allow_inf=True))
+        tf = derivative_time_constant
+        if isinstance(tf, bool) or not isinstance(tf, numbers.Real) or not (math.isfinite(tf) and tf >= 0.0):
+            raise ParameterError('derivative_time_constant', tf, 'must be a finite number >= 0 (s)')
+        self._gains = gains
+        self._anti_windup = bool(anti_windup)
+        self._time_constant = float(tf)
+        self._integral = np.zeros(3)
+        self._derivative = np.zeros(3)
+        self._previous: Array | None = None
+
+    @property
+    def gains(self) -> PidGains:
+        """The current gains."""
+        return self._gains
+
+    @property
+    def torque_limit(self) -> Array:
+        """Torque limit per wheel (N m), shape (3,)."""
+        return self._limit.copy()
+
+    @property
+    def integral(self) -> Array:
+        """theta~, the integral of the velocity error (rad), shape (3,)."""
+        return self._integral.copy()
+
+    def reset(self) -> None:
+        """Forget the integral, the derivative filter and the previous measurement."""
+        self._integral = np.zeros(3)
+        self._derivative = np.zeros(3)
+        self._previous = None
+
+    def set_gains(self, gains: PidGains) -> None:
+        """Switch gains without a jump of the integral term: theta~ *= K_I,old / K_I,new."""
+        if not isinstance(gains, PidGains):
+            raise ParameterError('gains', gains, 'must be a PidGains')
+        self._integral = self._integral * np.asarray(self._gains.ki) / np.asarray(gains.ki)
+        self._gains = gains
+
+    def _law(self, error: Array, integral: Array, derivative: Array) -> Array:
+        g = self._gains
+        return -np.asarray(g.kp) * error - np.asarray(g.ki) * integral - np.asarray(g.kd) * derivative
+
+    def update(self, measured_rates: ArrayLike, reference_rates: ArrayLike, dt: float) -> PidOutput:
+        """Advance one sample of ``dt`` seconds; rates in rad/s, shape (3,)."""
+        measured = as_vector(measured_rates, 'measured_rates', 3)
+        reference = as_vector(reference_rates, 'reference_rates', 3)
+        if isinstance(dt, bool) or not isinstance(dt, numbers.Real) or not (math.isfinite(dt) and dt > 0.0):
+            raise InputError('dt', f'{dt!r} must be a finite number > 0 (s)')
+        error = measured - reference
+        raw = np.zeros(3) if self._previous is None else (measured - self._previous) / dt
+        derivative = self._derivative + dt / (self._time_constant + dt) * (raw - self._derivative)
+        integral = self._integral + error * dt
+        unsaturated = self._law(error, integral, derivative)
+        saturated = np.abs(unsaturated) > self._limit
+        if self._anti_windup:
+            integral = np.where(saturated & (unsaturated * error < 0.0), self._integral, integral)
+            unsaturated = self._law(error, integral, derivative)
+            saturated |= np.abs(unsaturated) > self._limit
+        torque = np.clip(unsaturated, -self._limit, self._limit)
+        self._integral, self._derivative, self._previous = integral, derivative, measured
+        return PidOutput(torque, error, integral.copy(), derivative.copy(), saturated)
+
+
+def lyapunov(params: BaseParameters, gains: PidGains, theta_err: ArrayLike, omega_err: ArrayLike, p: ArrayLike) -> float:
+    r"""Lyapunov candidate of Sec. IV (J).
+
+    .. math:: V = \tfrac12 \tilde\theta_r^T K_I \tilde\theta_r + \tfrac12 \tilde\Omega_r^T K_D \tilde\Omega_r
+              + \tfrac12 \tilde p^T M^{-1} \tilde p
+
+    Parameters
+    ----------
+    theta_err : array_like, shape (3,)
+        theta~, integral of the wheel-rate error (rad).
+    omega_err : array_like, shape (3,)
+        Omega~, wheel-rate error (rad/s).
+    p : array_like, shape (3,)
+        ptilde = M qdot, generalized momentum (kg m/s, kg m/s, kg m^2/s).
+    """
+    theta = as_vector(theta_err, 'theta_err', 3)
+    omega = as_vector(omega_err, 'omega_err', 3)
+    p = as_vector(p, 'p', 3)
+    kinetic = p @ np.linalg.solve(mass_matrix(params), p)
+    return 0.5 * float(theta @ (np.asarray(gains.ki) * theta) + omega @ (np.asarray(gains.kd) * omega) + kinetic)
+
+
+def lyapunov_rate(params: BaseParameters, gains: PidGains, omega_err: ArrayLike) -> float:
+    r"""dV/dt of the continuous closed loop with :math:`\Omega_r^* = 0`, :math:`h_e = 0` (W).
+
+    .. math:: \dot V = -\tilde\Omega_r^T K_P \tilde\Omega_r - b\,\tilde\Omega_r^T \tilde\Omega_r \le 0
+    """
+    omega = as_vector(omega_err, 'omega_err', 3)
+    return -float(omega @ ((np.asarray(gains.kp) + params.wheel_friction) * omega))
+
+
+def closed_loop_derivative(
+    params: BaseParameters, gains: PidGains, state: ArrayLike, h_e: ArrayLike | None = None
+) -> Array:
+    r"""Right-hand side of the continuous, unsaturated closed loop with :math:`\Omega_r^* = 0`.
+
+    The D term needs :math:`\dot\Omega_r = G^T\ddot q + \dot G^T \dot q`, so the loop is
+    implicit in :math:`\ddot q`; moving :math:`K_D G^T \ddot q` to the left adds :math:`K_D`
+    as wheel inertia:
+
+    .. math::
+
+        (M + G K_D G^T)\,\ddot q = -C\dot q
+            + G\big(-K_P \Omega_r - K_I\tilde\theta_r - K_D \dot G^T \dot q - b\,\Omega_r\big) + h_e,
+        \qquad \dot{\tilde\theta}_r = \Omega_r = G^T \dot q
+
+    Parameters
+    ----------
+    state : array_like, shape (9,)
+        [q (m, m, rad), qdot (m/s, m/s, rad/s), theta~ (rad)].
+    h_e : array_like, shape (3,), optional
+        External wrench in the fixed frame (N, N, N m); zero by default.
+
+    Returns
+    -------
+    ndarray, shape (9,)
+        [qdot, qddot, Omega_r]. For ``scipy.integrate.solve_ivp`` wrap it as
+        ``lambda t, x: closed_loop_derivative(params, gains, x)``.
+    """
+    state = as_vector(state, 'state', 9)
+    h_e = np.zeros(3) if h_e is None else as_vector(h_e, 'h_e', 3)
+    phi, qdot, theta = state[2], state[3:6], state[6:9]
+    G = input_matrix(params, phi)
+    G_dot = input_matrix_rate(params, phi, qdot[2])
+    K_P, K_I, K_D = gains.matrices()
+    omega = G.T @ qdot
+    lhs = mass_matrix(params) + G @ K_D @ G.T
+    wheel_torque = -K_P @ omega - K_I @ theta - K_D @ (G_dot.T @ qdot) - params.wheel_friction * omega
+    rhs = -coriolis_matrix(params, qdot[2]) @ qdot + G @ wheel_torque + h_e
+    return np.concatenate([qdot, np.linalg.solve(lhs, rhs), omega])

@@ -1,0 +1,98 @@
+"""Kinematics (1)-(3): R, E, G and the rate maps, checked against independent constructions."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from omnibase_model import (
+    BaseParameters,
+    chassis_to_wheel_rates,
+    chassis_to_world,
+    input_matrix,
+    input_matrix_rate,
+    newton_dynamics,
+    rotation,
+    wheel_matrix,
+    wheel_matrix_inverse,
+    wheel_rates_to_chassis,
+    world_to_chassis,
+    world_to_wheel_rates,
+)
+
+# wheel i sits at angle alpha_i and drives along the counter-clockwise tangent (paper.md)
+WHEEL_ANGLES = np.radians([-30.0, 90.0, 210.0])
+
+
+def test_rotation_is_orthonormal() -> None:
+    phi = np.random.default_rng(1).uniform(-50.0, 50.0, 200)
+    R = rotation(phi)
+    assert R.shape == (200, 3, 3)
+    assert_allclose(R @ np.swapaxes(R, -1, -2), np.broadcast_to(np.eye(3), R.shape), atol=1e-15)
+    assert_allclose(np.linalg.det(R), 1.0, rtol=1e-14)
+
+
+def test_wheel_matrix_from_geometry(draw_parameters) -> None:
+    """Rim speed of wheel i = (d_i . v + L phidot) with d_i the tangent at alpha_i; Omega = V / r."""
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        params = draw_parameters(rng, False)
+        r, L = params.wheel_radius, params.base_radius
+        rows = [[-math.sin(a) / r, math.cos(a) / r, L / r] for a in WHEEL_ANGLES]
+        assert_allclose(wheel_matrix(params), rows, atol=1e-12 / r)
+
+
+def test_det_and_inverse(draw_parameters) -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        params = draw_parameters(rng, False)
+        r, L = params.wheel_radius, params.base_radius
+        E = wheel_matrix(params)
+        assert_allclose(np.linalg.det(E), 3.0 * math.sqrt(3.0) * L / (2.0 * r**3), rtol=1e-12)
+        assert_allclose(wheel_matrix_inverse(params), np.linalg.inv(E), rtol=1e-12, atol=1e-14)
+        eta = rng.normal(size=(10, 3))
+        assert_allclose(wheel_rates_to_chassis(params, chassis_to_wheel_rates(params, eta)), eta, rtol=1e-12, atol=1e-12)
+        omega = rng.normal(size=3) * 20.0
+        assert_allclose(chassis_to_wheel_rates(params, wheel_rates_to_chassis(params, omega)), omega, rtol=1e-12, atol=1e-12)
+
+
+def test_frame_maps_are_inverse_and_match_g(draw_parameters) -> None:
+    rng = np.random.default_rng(4)
+    params = draw_parameters(rng, False)
+    phi = rng.uniform(-10.0, 10.0, 30)
+    qdot = rng.normal(size=(30, 3))
+    assert_allclose(chassis_to_world(phi, world_to_chassis(phi, qdot)), qdot, atol=1e-13)
+    G = input_matrix(params, phi)
+    assert_allclose(world_to_wheel_rates(params, phi, qdot), np.einsum('nji,nj->ni', G, qdot), rtol=1e-12, atol=1e-12)
+    # Omega = G^T qdot = E eta: no pose needed for a chassis-frame command
+    eta = world_to_chassis(phi, qdot)
+    assert_allclose(chassis_to_wheel_rates(params, eta), world_to_wheel_rates(params, phi, qdot), rtol=1e-12, atol=1e-12)
+
+
+def test_input_matrix_rate_is_the_derivative(draw_parameters) -> None:
+    """Gdot against a central difference of G along phi(t) = phi + phidot t."""
+    rng = np.random.default_rng(5)
+    params = draw_parameters(rng, False)
+    for _ in range(20):
+        phi, phidot, h = rng.uniform(-7, 7), rng.normal(0, 3), 1e-6
+        numeric = (input_matrix(params, phi + phidot * h) - input_matrix(params, phi - phidot * h)) / (2 * h)
+        assert_allclose(input_matrix_rate(params, phi, phidot), numeric, rtol=1e-7, atol=1e-7 * np.abs(numeric).max())
+
+
+@pytest.mark.parametrize('friction', [False, True], ids=['frictionless', 'friction'])
+def test_power_through_the_wheels(friction: bool, draw_cases) -> None:
+    """F^T qdot = F_r^T V_r with V_r = r E eta (the MTF of (4) conserves power)."""
+    for params, q, qdot, tau, h_e in draw_cases(6 + friction, 200, friction):
+        result = newton_dynamics(params, q, qdot, tau, h_e)
+        V_r = params.wheel_radius * chassis_to_wheel_rates(params, world_to_chassis(q[2], qdot))
+        chassis_power = result.chassis_force @ qdot
+        assert_allclose(chassis_power, result.traction_forces @ V_r, rtol=1e-10, atol=1e-12 * np.abs(result.traction_forces * V_r).sum())
+
+
+def test_default_parameters_are_a_small_base() -> None:
+    p = BaseParameters()
+    assert 0.02 < p.wheel_radius < p.base_radius < 0.5
+    assert p.wheel_friction == 0.0 and p.max_wheel_torque == math.inf
