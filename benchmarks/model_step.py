@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import sys
 import timeit
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -44,7 +45,7 @@ class NaiveMidpoint:
         self.E = omnibase_model.wheel_matrix(params)
 
     def step(self, s: np.ndarray, u: np.ndarray) -> None:
-        """s: (N, 9) updated in place; u: (N, 6)."""
+        """Midpoint step of (21): s (N, 9) updated in place; u (N, 6)."""
         dt, M33 = self.dt, self.M[2, 2]
         c3 = self.D[2, 2]
         f3 = u[:, 2] + self.E[:, 2] @ u[:, 3:].T
@@ -64,7 +65,8 @@ class NaiveMidpoint:
         s[:, 6:9] += dt * omega
 
 
-def seconds_per_call(function, budget: float = 0.4) -> float:
+def seconds_per_call(function: Callable[[], object], budget: float = 0.4) -> float:
+    """Best of 5 timings of ``function`` (s per call), each run long enough to take ~budget/5 s."""
     number = 1
     while True:
         elapsed = timeit.timeit(function, number=number)

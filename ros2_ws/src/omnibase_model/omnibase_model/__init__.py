@@ -1,30 +1,57 @@
-"""ROS-free model of a holonomic base on three omni wheels (plain Python and numpy).
+r"""ROS-free model of a holonomic base on three omni wheels (plain Python and numpy).
 
-Equation numbers refer to the paper in ``/work/shared/paper.md`` (with its erratum: M is
-computed from its definition).
+Equation numbers refer to the paper summarised in ``/work/shared/paper.md`` (with its
+erratum: M is computed from its definition). Which file holds what:
 
-Modules
--------
-exceptions
-    :class:`OmnibaseError` (a ValueError), :class:`ParameterError`, :class:`InputError`.
-parameters
-    :class:`BaseParameters`, the frozen physical parameters (r, L, m_b, I_b, J_r, b, torque limit).
-validation
-    Boundary checks of arrays (:func:`validate_state`, :func:`validate_input`).
-kinematics
-    Differential kinematics (1)-(3): R(q), E, G(q) = R^T E^T, wheel/chassis/world rates.
-newton
-    Newton force balance (4)-(8): M, C, :func:`newton_dynamics`.
-lagrange
-    Euler-Lagrange with multipliers (9)-(12) as a KKT system, and the reduced form (13)-(15).
-port_hamiltonian
-    Port-Hamiltonian model (16)-(21), passivity terms and the rolling forces lambda = r F_r.
-integrators
-    Passive implicit midpoint integrator (one base, and N bases with numpy), RK4 reference.
-bond_graph, pid
-    Bond-graph formulation and the PID velocity law (written separately).
+``kinematics.py``
+    Differential kinematics (1)-(3): R(q), E, G(q) = R^T E^T, Gdot; inverse kinematics from a
+    chassis-frame twist (E eta) and a fixed-frame velocity (G^T qdot), forward kinematics (E^-1).
+``newton.py``
+    Formulation 1, Newton force balance (4)-(8): M from its definition, C, qddot and the
+    traction forces F_r.
+``lagrange.py``
+    Formulation 2, Euler-Lagrange with multipliers (9)-(12) as one KKT solve giving psiddot and
+    lambda, and the reduced model (13)-(15).
+``port_hamiltonian.py``
+    Formulation 3, port-Hamiltonian model (16)-(21): H, grad H, J(x), g(x), y, friction as a
+    dissipation matrix, passivity terms of Sec. III-D and the rolling forces lambda = r F_r.
+``bond_graph/``
+    Formulation 4, the bond graph of Fig. 2 as data with its causality assignment, and its
+    regrouped (Fig. 3) and residual-sink (Fig. 4) forms.
+``integrators.py``
+    The passive implicit midpoint integrator (one base; N bases with numpy), solved without
+    iteration so that H_{k+1} - H_k = dt u^T y_m, and an RK4 reference.
+``pid.py``
+    The control law of Sec. IV: the stateful sampled wheel-velocity PID, its references, the
+    Lyapunov function V and the continuous closed loop.
+``parameters.py``, ``validation.py``, ``exceptions.py``
+    The frozen, validated physical parameters; boundary checks of arrays; the error classes
+    (:class:`OmnibaseError` is a ValueError).
 """
 
+from .bond_graph import (
+    Bond,
+    BondGraph,
+    CausalGraph,
+    EffortSource,
+    Element,
+    Equations,
+    Junction,
+    JunctionKind,
+    ModulatedTransformer,
+    PostureIntegrator,
+    RegroupedForm,
+    ResidualSink,
+    ResidualSinkForm,
+    ResidualSinkResult,
+    Resistor,
+    Storage,
+    assign_causality,
+    derive_equations,
+    figure2_graph,
+    figure4_graph,
+    state_storages,
+)
 from .exceptions import InputError, OmnibaseError, ParameterError
 from .integrators import BatchMidpointIntegrator, MidpointIntegrator, StepResult, rk4_step
 from .kinematics import (
@@ -33,15 +60,34 @@ from .kinematics import (
     input_matrix,
     input_matrix_rate,
     rotation,
+    rotation_derivative,
     wheel_matrix,
     wheel_matrix_inverse,
     wheel_rates_to_chassis,
     world_to_chassis,
     world_to_wheel_rates,
 )
-from .lagrange import LagrangeResult, ReducedDynamics, lagrange_kkt, reduced_dynamics
+from .lagrange import (
+    LagrangeResult,
+    ReducedDynamics,
+    augmented_inertia,
+    constraint_matrix,
+    lagrange_kkt,
+    null_space_basis,
+    reduced_dynamics,
+)
 from .newton import NewtonResult, coriolis_matrix, friction_matrix, mass_matrix, newton_dynamics
 from .parameters import BaseParameters
+from .pid import (
+    PidGains,
+    PidOutput,
+    WheelVelocityPid,
+    closed_loop_derivative,
+    lyapunov,
+    lyapunov_rate,
+    reference_from_chassis,
+    reference_from_world,
+)
 from .port_hamiltonian import (
     RollingForces,
     dissipated_power,
@@ -55,25 +101,53 @@ from .port_hamiltonian import (
     state_derivative,
     supplied_power,
 )
-from .validation import validate_input, validate_state
+from .validation import as_array, as_vector, validate_input, validate_state
 
 __all__ = [
     'BaseParameters',
     'BatchMidpointIntegrator',
+    'Bond',
+    'BondGraph',
+    'CausalGraph',
+    'EffortSource',
+    'Element',
+    'Equations',
     'InputError',
+    'Junction',
+    'JunctionKind',
     'LagrangeResult',
     'MidpointIntegrator',
+    'ModulatedTransformer',
     'NewtonResult',
     'OmnibaseError',
     'ParameterError',
+    'PidGains',
+    'PidOutput',
+    'PostureIntegrator',
     'ReducedDynamics',
+    'RegroupedForm',
+    'ResidualSink',
+    'ResidualSinkForm',
+    'ResidualSinkResult',
+    'Resistor',
     'RollingForces',
     'StepResult',
+    'Storage',
+    'WheelVelocityPid',
+    'as_array',
+    'as_vector',
+    'assign_causality',
+    'augmented_inertia',
     'chassis_to_wheel_rates',
     'chassis_to_world',
+    'closed_loop_derivative',
+    'constraint_matrix',
     'coriolis_matrix',
+    'derive_equations',
     'dissipated_power',
     'dissipation_matrix',
+    'figure2_graph',
+    'figure4_graph',
     'friction_matrix',
     'hamiltonian',
     'hamiltonian_gradient',
@@ -82,14 +156,21 @@ __all__ = [
     'input_matrix_rate',
     'interconnection_matrix',
     'lagrange_kkt',
+    'lyapunov',
+    'lyapunov_rate',
     'mass_matrix',
     'newton_dynamics',
+    'null_space_basis',
     'output',
     'reduced_dynamics',
+    'reference_from_chassis',
+    'reference_from_world',
     'rk4_step',
     'rolling_forces',
     'rotation',
+    'rotation_derivative',
     'state_derivative',
+    'state_storages',
     'supplied_power',
     'validate_input',
     'validate_state',

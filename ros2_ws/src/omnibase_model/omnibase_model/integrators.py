@@ -1,4 +1,4 @@
-r"""Fixed-step integrators of the port-Hamiltonian model (16)-(21).
+r"""Fixed-step integrators of the port-Hamiltonian model (21).
 
 :class:`MidpointIntegrator` applies the implicit midpoint rule
 
@@ -24,8 +24,8 @@ fixes :math:`G(\varphi_m)` and :math:`C(\omega_m)`, and the planar midpoint mome
     = p_k + \frac{\Delta t}{2}\big(h_{e,xy} + G_{xy}(\varphi_m)\tau\big),
     \qquad k = \frac{3 J_r}{2 r^2}
 
-with :math:`p_{k+1} = 2 p_m - p_k`. Since H is quadratic and C skew, each step satisfies
-exactly (to round-off) the discrete passivity balance
+with :math:`p_{k+1} = 2 p_m - p_k`. Since H (19) is quadratic and C skew, each step satisfies
+exactly (to round-off) the discrete passivity balance of Sec. III-D
 
 .. math:: H_{k+1} - H_k = \Delta t\,\big(u_k^T y_m - b\,|\Omega_{r,m}|^2\big)
 
@@ -109,6 +109,7 @@ class _Constants(NamedTuple):
 
     @classmethod
     def build(cls, params: BaseParameters, dt: float) -> _Constants:
+        """Check ``dt`` (ParameterError naming it) and precompute the step constants."""
         if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (math.isfinite(dt) and dt > 0):
             raise ParameterError('dt', dt, 'must be a finite number > 0')
         dt = float(dt)
@@ -162,20 +163,20 @@ class MidpointIntegrator:
         return self._c.dt
 
     def step(self, state: MutableSequence[float], u: Sequence[float]) -> tuple[float, float]:
-        """Advance ``state`` (9 floats, updated in place) by one step under the input ``u``.
+        r"""Advance ``state`` (9 floats, updated in place) by one step under the input ``u``.
 
         Not validated (hot path); about 1.5-3 microseconds in CPython 3.11.
 
         Returns
         -------
         supplied_energy, dissipated_energy : float
-            :math:`\\Delta t\\, u^T y_m` and :math:`\\Delta t\\, b |\\Omega_{r,m}|^2` (J).
+            :math:`\Delta t\, u^T y_m` and :math:`\Delta t\, b |\Omega_{r,m}|^2` (J), Sec. III-D.
         """
         (dt, hdt, a3, b3, hm33, opa, opa2, beta, im11, two_m11,
          lr, s3r, dlr, hdir, s3dr, bdt, ir, i2pi, pi2h, pi2l) = self._c
         x, y, phi, p1, p2, p3, th1, th2, th3 = state
         fex, fey, te, t1, t2, t3 = u
-        # yaw row: linear in p3_{k+1}
+        # yaw row of (21): linear in p3_{k+1}
         f3 = (t1 + t2 + t3) * lr + te
         p3n = p3 * a3 + f3 * b3
         w = (p3 + p3n) * hm33  # midpoint yaw rate
@@ -185,19 +186,19 @@ class MidpointIntegrator:
         phir = (phim - turns * pi2h) - turns * pi2l
         c = math.cos(phir)
         s = math.sin(phir)
-        # E^T tau in the chassis frame, rotated to the fixed frame: G(phi_m) tau (4)
+        # E^T tau in the chassis frame, rotated to the fixed frame: G(phi_m) tau of g(x) u (21)
         ex = ((t1 + t3) * 0.5 - t2) * ir
         ey = (t1 - t3) * s3r
         fx = c * ex - s * ey + fex
         fy = s * ex + c * ey + fey
         z1 = fx * hdt + p1
         z2 = fy * hdt + p2
-        # planar 2x2 solve; v = p_m / M11
+        # planar rows of (21) at the midpoint, a 2x2 solve; v = p_m / M11 (20)
         bb = w * beta
         inv = im11 / (bb * bb + opa2)
         vx = (z1 * opa - bb * z2) * inv
         vy = (z1 * bb + z2 * opa) * inv
-        # chassis-frame midpoint twist, wheel rates Omega = E eta (1)
+        # chassis-frame midpoint twist eta = R qdot, wheel angle steps dt Omega = dt E eta (1), (2)
         ehx = c * vx + s * vy
         ehy = c * vy - s * vx
         lw = w * dlr
@@ -211,8 +212,8 @@ class MidpointIntegrator:
             vx * two_m11 - p1, vy * two_m11 - p2, p3n,
             th1 + d1, th2 + d2, th3 + d3,
         )
-        supplied = (fx * vx + fy * vy + f3 * w) * dt
-        return supplied, (d1 * d1 + d2 * d2 + d3 * d3) * bdt
+        supplied = (fx * vx + fy * vy + f3 * w) * dt  # dt u^T y_m, Sec. III-D
+        return supplied, (d1 * d1 + d2 * d2 + d3 * d3) * bdt  # dt b |Omega_m|^2
 
     def step_array(self, x: ArrayLike, theta: ArrayLike, u: ArrayLike) -> StepResult:
         """Validated step from arrays: ``x`` (6,) PH state, ``theta`` (3,) wheel angles, ``u`` (6,)."""
@@ -222,7 +223,7 @@ class MidpointIntegrator:
 
 
 def rk4_step(params: BaseParameters, x: ArrayLike, u: ArrayLike, dt: float) -> Array:
-    r"""One classical Runge-Kutta step of :func:`~omnibase_model.port_hamiltonian.state_derivative`.
+    r"""One classical Runge-Kutta step of (21), :func:`~omnibase_model.port_hamiltonian.state_derivative`.
 
     A slow, explicit reference (order 4, not passive), shape (6,).
     """
@@ -232,7 +233,6 @@ def rk4_step(params: BaseParameters, x: ArrayLike, u: ArrayLike, dt: float) -> A
     k3 = state_derivative(params, x + 0.5 * dt * k2, u)
     k4 = state_derivative(params, x + dt * k3, u)
     return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-
 
 
 class BatchMidpointIntegrator:
@@ -357,7 +357,7 @@ def _midpoint_kernel(
     fxy, ex, ey, z = wk[10:12], wk[10], wk[11], wk[12:14]
     v, vx, vy, eh = wk[14:16], wk[14], wk[15], wk[10:12]
     d, d1, d2, d3, lw = wk[12:15], wk[12], wk[13], wk[14], wk[16]
-    # yaw row
+    # yaw row of (21)
     add(t1, t2, out=f3); add(f3, t3, out=f3); mul(f3, lr, out=f3); add(f3, te, out=f3)
     mul(p3, a3, out=p3n); mul(f3, b3, out=t0); add(p3n, t0, out=p3n)
     add(p3, p3n, out=w); mul(w, hm33, out=w)
@@ -365,7 +365,7 @@ def _midpoint_kernel(
     mul(phim, i2pi, out=c); np.rint(c, out=c)
     mul(c, pi2h, out=s); sub(phim, s, out=s); mul(c, pi2l, out=c); sub(s, c, out=t0)
     np.cos(t0, out=c); np.sin(t0, out=s)
-    # G(phi_m) tau + h_e, planar
+    # G(phi_m) tau + h_e, planar (21)
     add(t1, t3, out=ex); mul(ex, 0.5, out=ex); sub(ex, t2, out=ex); mul(ex, ir, out=ex)
     sub(t1, t3, out=ey); mul(ey, s3r, out=ey)
     mul(c, ex, out=z[0]); mul(s, ey, out=t0); sub(z[0], t0, out=z[0]); add(z[0], fex, out=z[0])
@@ -373,23 +373,23 @@ def _midpoint_kernel(
     if energies:
         fxy[...] = z  # keep the force for the energies
     mul(z, hdt, out=z); add(z, st[3:5], out=z)
-    # planar 2x2 solve, v = p_m / M11
+    # planar 2x2 solve, v = p_m / M11 (20)
     mul(w, beta, out=bb); mul(bb, bb, out=inv); add(inv, opa2, out=inv); np.divide(im11, inv, out=inv)
     mul(z[0], opa, out=vx); mul(bb, z[1], out=t0); sub(vx, t0, out=vx); mul(vx, inv, out=vx)
     mul(z[0], bb, out=vy); mul(z[1], opa, out=t0); add(vy, t0, out=vy); mul(vy, inv, out=vy)
-    if energies:
+    if energies:  # dt u^T y_m, Sec. III-D
         mul(fxy[0], vx, out=sup); mul(fxy[1], vy, out=t0); add(sup, t0, out=sup)
         mul(f3, w, out=t0); add(sup, t0, out=sup); mul(sup, dt, out=sup)
     # posture and momentum updates
     mul(v, dt, out=z); add(st[0:2], z, out=st[0:2]); add(phim, h, out=phi)
     mul(v, two_m11, out=z); sub(z, st[3:5], out=st[3:5]); p3[...] = p3n
-    # chassis twist and wheel angle increments d = dt E eta_m
+    # chassis twist and wheel angle increments d = dt E eta_m (1), (2)
     mul(c, vx, out=eh[0]); mul(s, vy, out=t0); add(eh[0], t0, out=eh[0])
     mul(c, vy, out=eh[1]); mul(s, vx, out=t0); sub(eh[1], t0, out=eh[1])
     mul(w, dlr, out=lw); mul(eh[0], hdir, out=h); mul(eh[1], s3dr, out=c)
     add(lw, h, out=d1); sub(d1, c, out=d3); add(d1, c, out=d1)
     add(h, h, out=d2); sub(lw, d2, out=d2)
     add(st[6:9], d, out=st[6:9])
-    if energies:
+    if energies:  # dt b |Omega_m|^2
         mul(d1, d1, out=dis); mul(d2, d2, out=t0); add(dis, t0, out=dis)
         mul(d3, d3, out=t0); add(dis, t0, out=dis); mul(dis, bdt, out=dis)

@@ -39,7 +39,8 @@ SQRT3 = math.sqrt(3.0)
 Array = NDArray[np.float64]
 
 
-def _planar_matrix(phi: ArrayLike, entries: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], corner: float) -> Array:
+def _planar_matrix(phi: ArrayLike, entries: tuple[Array, Array, Array, Array], corner: float) -> Array:
+    """Stack of 3x3 matrices with the given upper-left 2x2 ``entries`` and ``corner`` at (2, 2)."""
     phi = np.asarray(phi, dtype=float)
     out = np.zeros(phi.shape + (3, 3))
     out[..., 0, 0], out[..., 0, 1], out[..., 1, 0], out[..., 1, 1] = entries
@@ -67,7 +68,7 @@ def rotation(phi: ArrayLike) -> Array:
 
 
 def rotation_derivative(phi: ArrayLike) -> Array:
-    r"""dR/dphi, so that :math:`\dot R = \dot\varphi\, \partial R / \partial \varphi`; shape (..., 3, 3)."""
+    r"""dR/dphi of (1), so that :math:`\dot R = \dot\varphi\, \partial R / \partial \varphi` (for Gdot in (6)); shape (..., 3, 3)."""
     c, s = np.cos(phi), np.sin(phi)
     return _planar_matrix(phi, (-s, c, -c, -s), 0.0)
 
@@ -93,7 +94,7 @@ def wheel_matrix(params: BaseParameters) -> Array:
 
 
 def wheel_matrix_inverse(params: BaseParameters) -> Array:
-    r"""Closed-form inverse of E (det E = 3 sqrt3 L / (2 r^3)).
+    r"""Closed-form inverse of E of (1) (det E = 3 sqrt3 L / (2 r^3)), for forward kinematics.
 
     With the drive directions d_i (rows of the first two columns of r E),
     :math:`\sum_i d_i = 0` and :math:`\sum_i d_i d_i^T = \tfrac32 I_2` give
@@ -109,7 +110,7 @@ def wheel_matrix_inverse(params: BaseParameters) -> Array:
             [SQRT3 / 3.0, 0.0, -SQRT3 / 3.0],
             [1.0 / (3.0 * L), 1.0 / (3.0 * L), 1.0 / (3.0 * L)],
         ]
-    )
+    )  # E^-1 of (1)
 
 
 def input_matrix(params: BaseParameters, phi: ArrayLike) -> Array:
@@ -125,7 +126,7 @@ def input_matrix(params: BaseParameters, phi: ArrayLike) -> Array:
 
 
 def input_matrix_rate(params: BaseParameters, phi: ArrayLike, phidot: ArrayLike) -> Array:
-    r"""Time derivative of G(q).
+    r"""Time derivative of G(q), as it enters (6).
 
     .. math:: \dot G = \dot\varphi\, (\partial R/\partial\varphi)^T E^T
 
@@ -137,7 +138,7 @@ def input_matrix_rate(params: BaseParameters, phi: ArrayLike, phidot: ArrayLike)
         Yaw rate (rad/s).
     """
     dR = np.swapaxes(rotation_derivative(phi), -1, -2)
-    return np.asarray(phidot, dtype=float)[..., None, None] * (dR @ wheel_matrix(params).T)
+    return np.asarray(phidot, dtype=float)[..., None, None] * (dR @ wheel_matrix(params).T)  # (6)
 
 
 def chassis_to_wheel_rates(params: BaseParameters, eta: ArrayLike) -> Array:
@@ -152,25 +153,25 @@ def chassis_to_wheel_rates(params: BaseParameters, eta: ArrayLike) -> Array:
 
 
 def wheel_rates_to_chassis(params: BaseParameters, omega: ArrayLike) -> Array:
-    r"""Forward kinematics: :math:`\eta = E^{-1} \Omega_r`.
+    r"""Forward kinematics, (1) and (2) inverted: :math:`\eta = E^{-1} \Omega_r`.
 
     Parameters
     ----------
     omega : array_like, shape (3,) or (N, 3)
         Wheel spin rates (rad/s).
     """
-    return np.asarray(omega, dtype=float) @ wheel_matrix_inverse(params).T
+    return np.asarray(omega, dtype=float) @ wheel_matrix_inverse(params).T  # (1), (2)
 
 
 def world_to_chassis(phi: ArrayLike, qdot: ArrayLike) -> Array:
-    r"""Fixed-frame velocity to chassis twist: :math:`\eta = R(q) \dot q`.
+    r"""Fixed-frame velocity to chassis twist: :math:`\eta = R(q) \dot q` ((1) with :math:`R R^T = I`).
 
     Parameters
     ----------
     phi : float or array_like, shape () or (N,)
     qdot : array_like, shape (3,) or (N, 3)
     """
-    return np.einsum('...ij,...j->...i', rotation(phi), np.asarray(qdot, dtype=float))
+    return np.einsum('...ij,...j->...i', rotation(phi), np.asarray(qdot, dtype=float))  # (1)
 
 
 def chassis_to_world(phi: ArrayLike, eta: ArrayLike) -> Array:

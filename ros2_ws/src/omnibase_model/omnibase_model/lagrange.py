@@ -1,9 +1,10 @@
 r"""Euler-Lagrange with multipliers (9)-(12) and its reduced form (13)-(15).
 
 Configuration :math:`\psi = [q; \theta_r]`, Lagrangian :math:`\tfrac12 \dot\psi^T B \dot\psi`
-with :math:`B = \mathrm{diag}(M_b, I_r)`, nonholonomic rolling constraint
-:math:`A^T \dot\psi = G^T \dot q - \Omega_r = 0` with :math:`A = [G(q); -I_3]`. Wheel
-friction enters as the generalized force :math:`-D\dot\psi`, :math:`D = \mathrm{diag}(0_3, b I_3)`.
+with :math:`B = \mathrm{diag}(M_b, I_r)` (9); the equations (10) with :math:`S = I_6`,
+:math:`u = [h_e; \tau]` and :math:`A = [G(q); -I_3]` (11) give (12), whose nonholonomic rolling
+constraint is :math:`A^T \dot\psi = G^T \dot q - \Omega_r = 0`. Wheel friction (not in the paper)
+enters as the generalized force :math:`-D\dot\psi`, :math:`D = \mathrm{diag}(0_3, b I_3)`.
 """
 
 from __future__ import annotations
@@ -78,14 +79,14 @@ def _inputs(params: BaseParameters, q: ArrayLike, qdot: ArrayLike, tau: ArrayLik
     tau = as_vector(tau, 'tau', 3)
     h_e = as_vector(h_e, 'h_e', 3)
     psidot = null_space_basis(params, q[2]) @ qdot  # (13)
-    force = np.concatenate([h_e, tau - params.wheel_friction * psidot[3:]])  # S u - D psidot, S = I6
+    force = np.concatenate([h_e, tau - params.wheel_friction * psidot[3:]])  # S u - D psidot, S = I6 (11)
     return q, psidot, force
 
 
 def lagrange_kkt(
     params: BaseParameters, q: ArrayLike, qdot: ArrayLike, tau: ArrayLike, h_e: ArrayLike
 ) -> LagrangeResult:
-    r"""Solve (12) for the accelerations and the multipliers as one linear (KKT) system.
+    r"""Solve (10)-(12) for the accelerations and the multipliers as one linear (KKT) system.
 
     :math:`B\ddot\psi = Su - D\dot\psi + A\lambda` and the differentiated constraint
     :math:`A^T\ddot\psi = -\dot A^T \dot\psi` (with :math:`\dot A = [\dot G; 0]`) give
@@ -99,10 +100,10 @@ def lagrange_kkt(
     are taken on the constraint, :math:`\Omega_r = G^T \dot q`.
     """
     q, psidot, force = _inputs(params, q, qdot, tau, h_e)
-    A = constraint_matrix(params, q[2])
+    A = constraint_matrix(params, q[2])  # (11)
     A_dot = np.vstack([input_matrix_rate(params, q[2], psidot[2]), np.zeros((3, 3))])
     kkt = np.block([[augmented_inertia(params), -A], [A.T, np.zeros((3, 3))]])  # (12)
-    rhs = np.concatenate([force, -A_dot.T @ psidot])
+    rhs = np.concatenate([force, -A_dot.T @ psidot])  # (12), constraint differentiated
     solution = np.linalg.solve(kkt, rhs)
     return LagrangeResult(solution[:6], solution[6:])
 
@@ -117,8 +118,8 @@ def reduced_dynamics(
         M = J^T B J, \quad C = J^T B \dot J, \quad \dot J = [0_3; \dot G^T]
     """
     q, psidot, force = _inputs(params, q, qdot, tau, h_e)
-    J = null_space_basis(params, q[2])
-    J_dot = np.vstack([np.zeros((3, 3)), input_matrix_rate(params, q[2], psidot[2]).T])
+    J = null_space_basis(params, q[2])  # (13)
+    J_dot = np.vstack([np.zeros((3, 3)), input_matrix_rate(params, q[2], psidot[2]).T])  # d/dt of (13)
     B = augmented_inertia(params)
     M = J.T @ B @ J  # (15)
     C = J.T @ B @ J_dot  # (15)

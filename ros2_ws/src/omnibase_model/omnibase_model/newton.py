@@ -1,12 +1,13 @@
 r"""Newton force balance, equations (4)-(8) of the paper, with viscous wheel friction.
 
 .. math::
-    M_b \ddot q = F + h_e, \qquad I_r \dot\Omega_r = \tau - b\,\Omega_r - r F_r, \qquad
-    F = G(q)\, r F_r
+    M_b \ddot q = F + h_e, \qquad I_r \dot\Omega_r = \tau - b\,\Omega_r - r F_r \quad (5),
+    \qquad F = G(q)\, r F_r \quad (4)
 
-Eliminating the traction forces F_r with (6) gives (7) plus the friction term:
+Solving (5) for :math:`r F_r`, substituting it in (4) and :math:`\dot\Omega_r` from (6) gives (7)
+plus the friction term:
 
-.. math:: M \ddot q + C(q, \dot q)\dot q + b\,G G^T \dot q = G(q)\tau + h_e
+.. math:: M \ddot q + C(q, \dot q)\dot q + b\,G G^T \dot q = G(q)\tau + h_e \quad (7)
 
 with :math:`M = M_b + G I_r G^T` computed from its definition (the paper's printed M33 is
 wrong, see :func:`mass_matrix`).
@@ -40,7 +41,7 @@ class NewtonResult(NamedTuple):
 
 
 def mass_matrix(params: BaseParameters, phi: float = 0.0) -> Array:
-    r"""Inertia matrix from its definition (7); constant, so ``phi`` only shows it.
+    r"""Inertia matrix from its definition below (7), closed form (8); constant, ``phi`` only shows it.
 
     .. math:: M = M_b + G(q) I_r G(q)^T
               = \mathrm{diag}(m_b + \tfrac{3J_r}{2r^2},\; m_b + \tfrac{3J_r}{2r^2},\;
@@ -59,7 +60,7 @@ def mass_matrix(params: BaseParameters, phi: float = 0.0) -> Array:
 
 
 def friction_matrix(params: BaseParameters, phi: float = 0.0) -> Array:
-    r"""Friction matrix of the wheels seen on the chassis, :math:`b\,G G^T` (constant)."""
+    r"""Friction matrix of the wheels seen on the chassis, :math:`b\,G G^T` (constant; not in the paper)."""
     G = input_matrix(params, phi)
     return params.wheel_friction * (G @ G.T)
 
@@ -104,8 +105,8 @@ def newton_dynamics(
     G = input_matrix(params, q[2])
     Gdot = input_matrix_rate(params, q[2], qdot[2])
     omega = G.T @ qdot  # (3)
-    rhs = G @ tau + h_e - coriolis_matrix(params, qdot[2], q[2]) @ qdot
-    rhs -= params.wheel_friction * (G @ omega)
+    rhs = G @ tau + h_e - coriolis_matrix(params, qdot[2], q[2]) @ qdot  # (7)
+    rhs -= params.wheel_friction * (G @ omega)  # b G G^T qdot
     qddot = np.linalg.solve(mass_matrix(params, q[2]), rhs)  # (7)
     omegadot = G.T @ qddot + Gdot.T @ qdot  # (6)
     r_F_r = tau - params.wheel_friction * omega - params.wheel_inertia * omegadot  # (5)

@@ -85,22 +85,22 @@ class BaseParameters:
 
     @property
     def coriolis_coefficient(self) -> float:
-        r"""k = 3 J_r / (2 r^2) (kg), the wheel inertia seen in translation; C = k phidot [[0,1,0],[-1,0,0],[0,0,0]]."""
+        r"""k = 3 J_r / (2 r^2) (kg), the wheel inertia seen in translation; C = k phidot [[0,1,0],[-1,0,0],[0,0,0]] (8)."""
         return 3.0 * self.wheel_inertia / (2.0 * self.wheel_radius**2)
 
     @property
     def mass_matrix_diagonal(self) -> tuple[float, float, float]:
-        r"""Diagonal of the constant M = M_b + G I_r G^T (erratum: M33 = I_b + 3 J_r L^2 / r^2).
+        r"""Diagonal of the constant M = M_b + G I_r G^T of (7)-(8) (erratum: M33 = I_b + 3 J_r L^2 / r^2).
 
         .. math:: M = \mathrm{diag}(m_b + k,\; m_b + k,\; I_b + 3 J_r L^2 / r^2)
         """
         k = self.coriolis_coefficient
         yaw = self.base_inertia + 3.0 * self.wheel_inertia * self.base_radius**2 / self.wheel_radius**2
-        return (self.base_mass + k, self.base_mass + k, yaw)
+        return (self.base_mass + k, self.base_mass + k, yaw)  # (8), erratum
 
     @property
     def damping_diagonal(self) -> tuple[float, float, float]:
-        r"""Diagonal of the constant friction matrix b G G^T (N s/m, N s/m, N m s/rad).
+        r"""Diagonal of the constant friction matrix b G G^T (N s/m, N s/m, N m s/rad; not in the paper).
 
         .. math:: b\,G G^T = b\,\mathrm{diag}(3/(2 r^2),\; 3/(2 r^2),\; 3 L^2 / r^2)
         """

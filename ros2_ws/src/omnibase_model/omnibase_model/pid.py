@@ -117,13 +117,13 @@ class PidOutput(NamedTuple):
 
 
 def reference_from_world(params: BaseParameters, phi: float, qdot_ref: ArrayLike) -> Array:
-    r"""Wheel-rate reference for a fixed-frame command: :math:`\Omega_r^* = G(q)^T \dot q^*` (rad/s)."""
-    return world_to_wheel_rates(params, float(phi), as_vector(qdot_ref, 'qdot_ref', 3))
+    r"""Wheel-rate reference for a fixed-frame command: :math:`\Omega_r^* = G(q)^T \dot q^*` (rad/s), (3)."""
+    return world_to_wheel_rates(params, float(phi), as_vector(qdot_ref, 'qdot_ref', 3))  # (3), Sec. IV
 
 
 def reference_from_chassis(params: BaseParameters, eta_ref: ArrayLike) -> Array:
-    r"""Wheel-rate reference for a chassis-frame command (``cmd_vel``): :math:`\Omega_r^* = E\eta^*` (rad/s)."""
-    return chassis_to_wheel_rates(params, as_vector(eta_ref, 'eta_ref', 3))
+    r"""Wheel-rate reference for a chassis-frame command (``cmd_vel``): :math:`\Omega_r^* = E\eta^*` (rad/s), (1)-(2)."""
+    return chassis_to_wheel_rates(params, as_vector(eta_ref, 'eta_ref', 3))  # (1), (2), Sec. IV
 
 
 class WheelVelocityPid:
@@ -206,7 +206,7 @@ class WheelVelocityPid:
 
     def _law(self, error: Array, integral: Array, derivative: Array) -> Array:
         g = self._gains
-        return -np.asarray(g.kp) * error - np.asarray(g.ki) * integral - np.asarray(g.kd) * derivative
+        return -np.asarray(g.kp) * error - np.asarray(g.ki) * integral - np.asarray(g.kd) * derivative  # Sec. IV
 
     def update(self, measured_rates: ArrayLike, reference_rates: ArrayLike, dt: float) -> PidOutput:
         """Advance one sample of ``dt`` seconds; rates in rad/s, shape (3,)."""
@@ -248,7 +248,7 @@ def lyapunov(params: BaseParameters, gains: PidGains, theta_err: ArrayLike, omeg
     omega = as_vector(omega_err, 'omega_err', 3)
     p = as_vector(p, 'p', 3)
     kinetic = p @ np.linalg.solve(mass_matrix(params), p)
-    return 0.5 * float(theta @ (np.asarray(gains.ki) * theta) + omega @ (np.asarray(gains.kd) * omega) + kinetic)
+    return 0.5 * float(theta @ (np.asarray(gains.ki) * theta) + omega @ (np.asarray(gains.kd) * omega) + kinetic)  # Sec. IV
 
 
 def lyapunov_rate(params: BaseParameters, gains: PidGains, omega_err: ArrayLike) -> float:
@@ -257,7 +257,7 @@ def lyapunov_rate(params: BaseParameters, gains: PidGains, omega_err: ArrayLike)
     .. math:: \dot V = -\tilde\Omega_r^T K_P \tilde\Omega_r - b\,\tilde\Omega_r^T \tilde\Omega_r \le 0
     """
     omega = as_vector(omega_err, 'omega_err', 3)
-    return -float(omega @ ((np.asarray(gains.kp) + params.wheel_friction) * omega))
+    return -float(omega @ ((np.asarray(gains.kp) + params.wheel_friction) * omega))  # Sec. IV, plus friction
 
 
 def closed_loop_derivative(
@@ -294,8 +294,8 @@ def closed_loop_derivative(
     G = input_matrix(params, phi)
     G_dot = input_matrix_rate(params, phi, qdot[2])
     K_P, K_I, K_D = gains.matrices()
-    omega = G.T @ qdot
-    lhs = mass_matrix(params) + G @ K_D @ G.T
-    wheel_torque = -K_P @ omega - K_I @ theta - K_D @ (G_dot.T @ qdot) - params.wheel_friction * omega
-    rhs = -coriolis_matrix(params, qdot[2]) @ qdot + G @ wheel_torque + h_e
+    omega = G.T @ qdot  # (3)
+    lhs = mass_matrix(params) + G @ K_D @ G.T  # (7) with the D term of Sec. IV, Omegadot from (6)
+    wheel_torque = -K_P @ omega - K_I @ theta - K_D @ (G_dot.T @ qdot) - params.wheel_friction * omega  # Sec. IV
+    rhs = -coriolis_matrix(params, qdot[2]) @ qdot + G @ wheel_torque + h_e  # (7)
     return np.concatenate([qdot, np.linalg.solve(lhs, rhs), omega])

@@ -6,9 +6,11 @@ State :math:`x = [q; \tilde p]`, :math:`q = [x, y, \varphi]`, momentum
 
 .. math::
     \dot x = (J(x) - R(x)) \nabla H(x) + g(x) u, \qquad y = g(x)^T \nabla H(x)
-           = [\dot q; \Omega_r]
+           = [\dot q; \Omega_r] \quad (21)
 
-so that :math:`\dot H = u^T y - \nabla H^T R \nabla H` (passivity, Sec. III-D).
+so that :math:`\dot H = u^T y - \nabla H^T R \nabla H` (passivity, Sec. III-D). The
+dissipation matrix R(x) (viscous wheel friction) is not in the paper; with b = 0 it vanishes
+and (21) is recovered.
 """
 
 from __future__ import annotations
@@ -52,8 +54,8 @@ class RollingForces(NamedTuple):
 
 
 def _velocity(params: BaseParameters, x: Array) -> Array:
-    """qdot = M^-1 p for a validated state."""
-    return x[3:] / np.asarray(params.mass_matrix_diagonal)
+    """qdot = M^-1 p for a validated state (20)."""
+    return x[3:] / np.asarray(params.mass_matrix_diagonal)  # (20)
 
 
 def hamiltonian(params: BaseParameters, x: ArrayLike) -> float:
@@ -76,7 +78,7 @@ def interconnection_matrix(params: BaseParameters, x: ArrayLike) -> Array:
 
 
 def dissipation_matrix(params: BaseParameters, x: ArrayLike) -> Array:
-    r"""PSD :math:`R(x) = \mathrm{diag}(0_3, b\,G G^T)`; zero without friction, shape (6, 6)."""
+    r"""PSD :math:`R(x) = \mathrm{diag}(0_3, b\,G G^T)` (not in the paper); zero without friction, shape (6, 6)."""
     x = as_vector(x, 'x', 6)
     R = np.zeros((6, 6))
     R[3:, 3:] = friction_matrix(params, x[2])
@@ -114,14 +116,14 @@ def state_derivative(params: BaseParameters, x: ArrayLike, u: ArrayLike) -> Arra
 
 
 def dissipated_power(params: BaseParameters, x: ArrayLike) -> float:
-    r"""Power lost in wheel friction (W): :math:`\nabla H^T R \nabla H = b |\Omega_r|^2`."""
+    r"""Power lost in wheel friction (W): :math:`\nabla H^T R \nabla H = b |\Omega_r|^2` (Sec. III-D with R)."""
     grad = hamiltonian_gradient(params, x)
-    return float(grad @ dissipation_matrix(params, x) @ grad)
+    return float(grad @ dissipation_matrix(params, x) @ grad)  # Sec. III-D
 
 
 def supplied_power(params: BaseParameters, x: ArrayLike, u: ArrayLike) -> float:
-    r"""Power supplied through the ports (W): :math:`u^T y`."""
-    return float(as_vector(u, 'u', 6) @ output(params, x))
+    r"""Power supplied through the ports (W): :math:`u^T y` (Sec. III-D)."""
+    return float(as_vector(u, 'u', 6) @ output(params, x))  # Sec. III-D
 
 
 def rolling_forces(params: BaseParameters, x: ArrayLike, u: ArrayLike) -> RollingForces:
@@ -138,7 +140,7 @@ def rolling_forces(params: BaseParameters, x: ArrayLike, u: ArrayLike) -> Rollin
     u = as_vector(u, 'u', 6)
     qdot = _velocity(params, x)
     G = input_matrix(params, x[2])
-    pdot = -coriolis_matrix(params, qdot[2], x[2]) @ qdot - friction_matrix(params, x[2]) @ qdot
+    pdot = -coriolis_matrix(params, qdot[2], x[2]) @ qdot - friction_matrix(params, x[2]) @ qdot  # (21)
     qddot = (pdot + u[:3] + G @ u[3:]) / np.asarray(params.mass_matrix_diagonal)  # (21)
     omegadot = G.T @ qddot + input_matrix_rate(params, x[2], qdot[2]).T @ qdot  # (6)
     lam = u[3:] - params.wheel_friction * (G.T @ qdot) - params.wheel_inertia * omegadot  # (5)

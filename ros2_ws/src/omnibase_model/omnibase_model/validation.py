@@ -8,8 +8,6 @@ validate a state or an input once, when it arrives, with :func:`validate_state` 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -56,6 +54,6 @@ def validate_state(state: ArrayLike, name: str = 'state') -> list[float]:
     return as_vector(state, name, STATE_SIZE).tolist()
 
 
-def validate_input(u: ArrayLike | Sequence[float], name: str = 'u') -> list[float]:
+def validate_input(u: ArrayLike, name: str = 'u') -> list[float]:
     """Check an input ``u = [F_ex, F_ey, tau_e, tau1, tau2, tau3]`` and return it as a list."""
     return as_vector(u, name, INPUT_SIZE).tolist()

@@ -1,11 +1,20 @@
-"""Shared random draws for the model tests (seeded; no numbers copied from the code)."""
+"""Shared random draws and independent references for the model tests.
+
+Draws are seeded; no numbers are copied from the code. The references are written from the
+geometry of the base (Fig. 1 of the paper), not from the package's E or M.
+"""
 
 from __future__ import annotations
+
+from collections.abc import Callable, Iterator
 
 import numpy as np
 import pytest
 
 from omnibase_model import BaseParameters
+
+WHEEL_ANGLES = np.radians([-30.0, 90.0, 210.0])
+"""Angle of each wheel from the chassis x axis; wheel i drives along the counter-clockwise tangent."""
 
 
 def random_parameters(rng: np.random.Generator, friction: bool) -> BaseParameters:
@@ -32,18 +41,18 @@ def random_case(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.nd
 
 
 @pytest.fixture
-def draw_parameters():
+def draw_parameters() -> Callable[..., BaseParameters]:
     """The function :func:`random_parameters` (test modules are imported by path)."""
     return random_parameters
 
 
 @pytest.fixture
-def draw_case():
+def draw_case() -> Callable[..., tuple[np.ndarray, ...]]:
     """The function :func:`random_case`."""
     return random_case
 
 
-def random_cases(seed: int, count: int, friction: bool):
+def random_cases(seed: int, count: int, friction: bool) -> Iterator[tuple[BaseParameters, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
     """``count`` draws of (params, q, qdot, tau, h_e) from a generator seeded with ``seed``."""
     rng = np.random.default_rng(seed)
     for _ in range(count):
@@ -52,6 +61,41 @@ def random_cases(seed: int, count: int, friction: bool):
 
 
 @pytest.fixture
-def draw_cases():
+def draw_cases() -> Callable[..., Iterator[tuple]]:
     """The function :func:`random_cases`."""
     return random_cases
+
+
+def wheel_rates_from_geometry(params: BaseParameters, phi: np.ndarray | float, qdot: np.ndarray) -> np.ndarray:
+    """Omega_i = (d_i . v + L phidot) / r from the geometry, not from E: (1)-(3) by another route.
+
+    v is the chassis velocity in the chassis frame (the fixed-frame [xdot, ydot] turned by -phi),
+    d_i = (-sin alpha_i, cos alpha_i) the rolling direction of wheel i. ``qdot`` has shape
+    (3,) or (N, 3) (then ``phi`` has shape (N,)); the result has the same shape.
+    """
+    qdot = np.asarray(qdot, dtype=float)
+    c, s = np.cos(phi), np.sin(phi)
+    vx = c * qdot[..., 0] + s * qdot[..., 1]
+    vy = -s * qdot[..., 0] + c * qdot[..., 1]
+    rates = [(-np.sin(a) * vx + np.cos(a) * vy + params.base_radius * qdot[..., 2]) / params.wheel_radius for a in WHEEL_ANGLES]
+    return np.stack(rates, axis=-1)
+
+
+def mass_diagonal_closed_form(params: BaseParameters) -> np.ndarray:
+    """diag M = (m_b + 3 J_r / (2 r^2), same, I_b + 3 J_r L^2 / r^2): the kinetic energy of the
+    chassis plus three wheels spinning at the rates of :func:`wheel_rates_from_geometry`."""
+    r, L, J = params.wheel_radius, params.base_radius, params.wheel_inertia
+    planar = params.base_mass + 1.5 * J / r**2
+    return np.array([planar, planar, params.base_inertia + 3.0 * J * L**2 / r**2])
+
+
+@pytest.fixture
+def geometric_wheel_rates() -> Callable[..., np.ndarray]:
+    """The function :func:`wheel_rates_from_geometry`."""
+    return wheel_rates_from_geometry
+
+
+@pytest.fixture
+def closed_form_mass() -> Callable[[BaseParameters], np.ndarray]:
+    """The function :func:`mass_diagonal_closed_form`."""
+    return mass_diagonal_closed_form

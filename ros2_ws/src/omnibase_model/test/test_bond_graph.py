@@ -18,7 +18,7 @@ from omnibase_model.parameters import BaseParameters
 
 WHEEL_INERTIAS = ('I:J1', 'I:J2', 'I:J3')
 CHASSIS_INERTIAS = ('I:x', 'I:y', 'I:phi')
-N_PARAMS, N_STATES = 40, 26  # 1,040 cases per friction setting
+N_CASES = 1_040  # random parameter sets, each with a random state and input, per friction setting
 
 
 def random_params(rng: np.random.Generator, friction: bool) -> BaseParameters:
@@ -158,22 +158,22 @@ def test_bad_state_is_refused() -> None:
 # --------------------------------------------------------------------------- equations
 
 
-def test_regrouped_inertia_is_the_mass_matrix(friction: bool) -> None:
-    rng = np.random.default_rng(1)
-    for _ in range(50):
+def many_cases(seed: int, friction: bool, form_class: type, count: int = N_CASES) -> Iterator[tuple[BaseParameters, Any, tuple[np.ndarray, ...]]]:
+    """``count`` random parameter sets, each with its form and a random (q, qdot, tau, h_e)."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
         params = random_params(rng, friction)
-        form = bg.RegroupedForm(params)
-        q, qdot, _, _ = random_case(rng)
+        yield params, form_class(params), random_case(rng)
+
+
+def test_regrouped_inertia_is_the_mass_matrix(friction: bool) -> None:
+    for params, form, (q, _, _, _) in many_cases(1, friction, bg.RegroupedForm, 50):
         assert_allclose(form.inertia(q), mass_matrix(params), rtol=1e-12, atol=1e-14 * mass_matrix(params).max())
         assert_allclose(form.resistance(q), friction_matrix(params), rtol=1e-12, atol=1e-12 * np.abs(friction_matrix(params)).max())
 
 
 def test_regrouped_gyrator_is_the_coriolis_matrix(friction: bool) -> None:
-    rng = np.random.default_rng(2)
-    for _ in range(50):
-        params = random_params(rng, friction)
-        form = bg.RegroupedForm(params)
-        q, qdot, _, _ = random_case(rng)
+    for params, form, (q, qdot, _, _) in many_cases(2, friction, bg.RegroupedForm, 50):
         C = coriolis_matrix(params, qdot[2])
         scale = abs(C[0, 1])
         assert_allclose(form.gyrator(q, qdot), C, rtol=1e-10, atol=1e-12 * scale)
@@ -181,16 +181,6 @@ def test_regrouped_gyrator_is_the_coriolis_matrix(friction: bool) -> None:
         # and the closed form of (8): 3 J_r phidot / (2 r^2), skew
         assert form.gyrator_modulus(q, qdot) == pytest.approx(1.5 * params.wheel_inertia * qdot[2] / params.wheel_radius**2, rel=1e-10)
         assert_allclose(form.gyrator(q, qdot), -form.gyrator(q, qdot).T, atol=1e-12 * scale)
-
-
-def many_cases(seed: int, friction: bool, form_class: type) -> Iterator[tuple[BaseParameters, Any, tuple[np.ndarray, ...]]]:
-    """N_PARAMS random parameter sets, each with its form and N_STATES random (q, qdot, tau, h_e)."""
-    rng = np.random.default_rng(seed)
-    for _ in range(N_PARAMS):
-        params = random_params(rng, friction)
-        form = form_class(params)
-        for _ in range(N_STATES):
-            yield params, form, random_case(rng)
 
 
 def test_regrouped_form_reproduces_newton(friction: bool) -> None:

@@ -12,13 +12,14 @@ from omnibase_model import (
     BaseParameters,
     BatchMidpointIntegrator,
     MidpointIntegrator,
+    dissipated_power,
     hamiltonian,
-    mass_matrix,
     output,
     rk4_step,
-    state_derivative,
-    wheel_matrix,
     rotation,
+    state_derivative,
+    supplied_power,
+    wheel_matrix,
 )
 
 solve_ivp = pytest.importorskip('scipy.integrate').solve_ivp
@@ -39,23 +40,34 @@ def random_state(rng: np.random.Generator, params: BaseParameters) -> list[float
 
 @pytest.mark.parametrize('friction', [0.0, 0.02], ids=['frictionless', 'friction'])
 def test_discrete_passivity(friction: float) -> None:
-    """H_{k+1} - H_k = supplied - dissipated at every step; the sums telescope over 10,000 steps."""
+    """H_{k+1} - H_k = supplied - dissipated at every step; the sums telescope over 10,000 steps.
+
+    The balance is checked twice: with the energies the step reports, and with an independent
+    route, dt (u^T y - b |Omega_r|^2) of the port-Hamiltonian model (21) evaluated at the
+    midpoint state (x_k + x_{k+1}) / 2.
+    """
     params = with_friction(HEAVY_WHEELS, friction)
     rng = np.random.default_rng(40)
-    integrator = MidpointIntegrator(params, 1e-3)
+    dt = 1e-3
+    integrator = MidpointIntegrator(params, dt)
     state = random_state(rng, params)
     H = [hamiltonian(params, state[:6])]
-    balance = []
+    balance, independent = [], []
     for _ in range(10_000):
         u = rng.normal(size=6) * [5, 5, 0.5, 0.3, 0.3, 0.3]
+        before = np.array(state[:6])
         supplied, dissipated = integrator.step(state, u.tolist())
         H.append(hamiltonian(params, state[:6]))
         balance.append(supplied - dissipated)
+        midpoint = 0.5 * (before + np.array(state[:6]))
+        independent.append(dt * (supplied_power(params, midpoint, u) - dissipated_power(params, midpoint)))
         assert dissipated >= 0.0
-    H, balance = np.array(H), np.array(balance)
+    H, balance, independent = np.array(H), np.array(balance), np.array(independent)
     scale = np.maximum(H[1:], H[:-1])
-    assert np.all(np.abs(np.diff(H) - balance) <= 1e-13 * scale)
-    assert abs((H[-1] - H[0]) - balance.sum()) <= 1e-11 * H.max()
+    for steps in (balance, independent):
+        assert np.all(np.abs(np.diff(H) - steps) <= 1e-13 * scale)
+        assert abs((H[-1] - H[0]) - steps.sum()) <= 1e-11 * H.max()
+    assert np.ptp(H) > 0.1 * H.max()  # the input really moves energy in and out
 
 
 @pytest.mark.parametrize('friction', [0.0, 0.02], ids=['frictionless', 'friction'])
@@ -184,7 +196,7 @@ def test_closed_form_free_spin_rotates_the_momentum() -> None:
     params = HEAVY_WHEELS
     k = 1.5 * params.wheel_inertia / params.wheel_radius**2
     M11 = params.base_mass + k
-    M33 = mass_matrix(params)[2, 2]
+    M33 = params.base_inertia + 3 * params.wheel_inertia * params.base_radius**2 / params.wheel_radius**2
     w, p0, z0, T = 6.0, 0.8 - 0.5j, 0.3 + 0.1j, 2.0
     rate = k * w / M11
     p_exact = p0 * np.exp(1j * rate * T)

@@ -23,10 +23,6 @@ from omnibase_model import (
     world_to_wheel_rates,
 )
 
-# wheel i sits at angle alpha_i and drives along the counter-clockwise tangent (paper.md)
-WHEEL_ANGLES = np.radians([-30.0, 90.0, 210.0])
-
-
 def test_rotation_is_orthonormal() -> None:
     phi = np.random.default_rng(1).uniform(-50.0, 50.0, 200)
     R = rotation(phi)
@@ -35,14 +31,16 @@ def test_rotation_is_orthonormal() -> None:
     assert_allclose(np.linalg.det(R), 1.0, rtol=1e-14)
 
 
-def test_wheel_matrix_from_geometry(draw_parameters) -> None:
-    """Rim speed of wheel i = (d_i . v + L phidot) with d_i the tangent at alpha_i; Omega = V / r."""
+def test_wheel_matrix_from_geometry(draw_parameters, geometric_wheel_rates) -> None:
+    """Rim speed of wheel i = (d_i . v + L phidot) with d_i the tangent at alpha_i; Omega = V / r.
+
+    Column j of E is the wheel-rate response to the unit chassis twist e_j (at phi = 0).
+    """
     rng = np.random.default_rng(2)
     for _ in range(20):
         params = draw_parameters(rng, False)
-        r, L = params.wheel_radius, params.base_radius
-        rows = [[-math.sin(a) / r, math.cos(a) / r, L / r] for a in WHEEL_ANGLES]
-        assert_allclose(wheel_matrix(params), rows, atol=1e-12 / r)
+        rows = geometric_wheel_rates(params, 0.0, np.eye(3)).T
+        assert_allclose(wheel_matrix(params), rows, atol=1e-12 / params.wheel_radius)
 
 
 def test_det_and_inverse(draw_parameters) -> None:
@@ -59,17 +57,25 @@ def test_det_and_inverse(draw_parameters) -> None:
         assert_allclose(chassis_to_wheel_rates(params, wheel_rates_to_chassis(params, omega)), omega, rtol=1e-12, atol=1e-12)
 
 
-def test_frame_maps_are_inverse_and_match_g(draw_parameters) -> None:
+def test_frame_maps_are_inverse_and_match_g(draw_parameters, geometric_wheel_rates) -> None:
     rng = np.random.default_rng(4)
     params = draw_parameters(rng, False)
     phi = rng.uniform(-10.0, 10.0, 30)
     qdot = rng.normal(size=(30, 3))
     assert_allclose(chassis_to_world(phi, world_to_chassis(phi, qdot)), qdot, atol=1e-13)
+    # eta = R(q) qdot written out: the fixed-frame velocity seen from axes turned by phi
+    c, s = np.cos(phi), np.sin(phi)
+    eta = np.stack([c * qdot[:, 0] + s * qdot[:, 1], -s * qdot[:, 0] + c * qdot[:, 1], qdot[:, 2]], axis=-1)
+    assert_allclose(world_to_chassis(phi, qdot), eta, rtol=1e-12, atol=1e-14)
     G = input_matrix(params, phi)
     assert_allclose(world_to_wheel_rates(params, phi, qdot), np.einsum('nji,nj->ni', G, qdot), rtol=1e-12, atol=1e-12)
-    # Omega = G^T qdot = E eta: no pose needed for a chassis-frame command
-    eta = world_to_chassis(phi, qdot)
-    assert_allclose(chassis_to_wheel_rates(params, eta), world_to_wheel_rates(params, phi, qdot), rtol=1e-12, atol=1e-12)
+    # Omega = G^T qdot = E eta, both against the wheel rates of the geometry:
+    # no pose needed for a chassis-frame command
+    omega = geometric_wheel_rates(params, phi, qdot)
+    scale = 1e-12 * np.abs(omega).max()
+    assert_allclose(chassis_to_wheel_rates(params, eta), omega, rtol=1e-12, atol=scale)
+    assert_allclose(world_to_wheel_rates(params, phi, qdot), omega, rtol=1e-12, atol=scale)
+    assert_allclose(np.einsum('nji,nj->ni', G, qdot), omega, rtol=1e-12, atol=scale)
 
 
 def test_input_matrix_rate_is_the_derivative(draw_parameters) -> None:
@@ -83,13 +89,23 @@ def test_input_matrix_rate_is_the_derivative(draw_parameters) -> None:
 
 
 @pytest.mark.parametrize('friction', [False, True], ids=['frictionless', 'friction'])
-def test_power_through_the_wheels(friction: bool, draw_cases) -> None:
-    """F^T qdot = F_r^T V_r with V_r = r E eta (the MTF of (4) conserves power)."""
+def test_power_through_the_wheels(friction: bool, draw_cases, geometric_wheel_rates) -> None:
+    """F^T qdot = F_r^T V_r with V_r = r E eta (the MTF of (4) conserves power).
+
+    Also from independent sides: F from the chassis balance (5), F = M_b qddot - h_e, and
+    V_r = r Omega_r (2) with the wheel rates of the geometry.
+    """
     for params, q, qdot, tau, h_e in draw_cases(6 + friction, 200, friction):
         result = newton_dynamics(params, q, qdot, tau, h_e)
         V_r = params.wheel_radius * chassis_to_wheel_rates(params, world_to_chassis(q[2], qdot))
         chassis_power = result.chassis_force @ qdot
         assert_allclose(chassis_power, result.traction_forces @ V_r, rtol=1e-10, atol=1e-12 * np.abs(result.traction_forces * V_r).sum())
+        M_b = np.diag([params.base_mass, params.base_mass, params.base_inertia])
+        F = M_b @ result.qddot - h_e
+        V_geometric = params.wheel_radius * geometric_wheel_rates(params, q[2], qdot)
+        power = result.traction_forces @ V_geometric
+        scale = np.abs(result.traction_forces * V_geometric).sum() + np.abs(F * qdot).sum()
+        assert_allclose(F @ qdot, power, rtol=1e-10, atol=1e-12 * scale)
 
 
 def test_default_parameters_are_a_small_base() -> None:

@@ -11,13 +11,7 @@ from scipy.integrate import solve_ivp
 from scipy.signal import lfilter
 
 from omnibase_model.exceptions import InputError, ParameterError
-from omnibase_model.kinematics import (
-    chassis_to_wheel_rates,
-    input_matrix,
-    input_matrix_rate,
-    wheel_matrix,
-    world_to_wheel_rates,
-)
+from omnibase_model.kinematics import input_matrix, input_matrix_rate, world_to_wheel_rates
 from omnibase_model.newton import mass_matrix, newton_dynamics
 from omnibase_model.parameters import BaseParameters
 from omnibase_model.pid import (
@@ -39,11 +33,19 @@ LOOP_GAINS = PidGains(kp=(0.3, 0.5, 0.4), ki=(2.0, 1.5, 2.5), kd=(0.01, 0.02, 0.
 
 
 def v_from_state(params: BaseParameters, gains: PidGains, x: np.ndarray) -> float:
-    """V written out from the state [q, qdot, theta~] (Omega* = 0, so Omega~ = G^T qdot)."""
+    """V written out from the state [q, qdot, theta~] (Omega* = 0, so Omega~ = G^T qdot).
+
+    The kinetic term is that of the bare chassis plus the spinning wheels, not the package's M.
+    """
     qdot, theta = x[3:6], x[6:9]
     omega = input_matrix(params, x[2]).T @ qdot
-    M = mass_matrix(params)
-    return 0.5 * (theta @ np.diag(gains.ki) @ theta + omega @ np.diag(gains.kd) @ omega + qdot @ M @ qdot)
+    kinetic = params.base_mass * qdot[:2] @ qdot[:2] + params.base_inertia * qdot[2] ** 2 + params.wheel_inertia * omega @ omega
+    return 0.5 * (theta @ np.diag(gains.ki) @ theta + omega @ np.diag(gains.kd) @ omega + kinetic)
+
+
+def loop_states(seed: int, count: int) -> np.ndarray:
+    """``count`` random closed-loop states [q, qdot, theta~], shape (count, 9)."""
+    return np.random.default_rng(seed).normal(size=(count, 9))
 
 
 # --------------------------------------------------------------------------- continuous loop
@@ -51,6 +53,7 @@ def v_from_state(params: BaseParameters, gains: PidGains, x: np.ndarray) -> floa
 
 @pytest.mark.parametrize('name', list(PARAMS), ids=list(PARAMS))
 def test_lyapunov_balance_along_the_closed_loop(name: str) -> None:
+    """Sec. IV: V(T) - V(0) = -int (Omega~^T K_P Omega~ + b |Omega~|^2) dt along the continuous loop (DOP853)."""
     params = PARAMS[name]
     kp = np.diag(LOOP_GAINS.kp)
 
@@ -73,10 +76,9 @@ def test_lyapunov_balance_along_the_closed_loop(name: str) -> None:
 
 
 def test_lyapunov_function_matches_the_state_formula() -> None:
-    rng = np.random.default_rng(11)
+    """V of Sec. IV against the energies written out from the state."""
     params = PARAMS['heavy-wheels']
-    for _ in range(50):
-        x = rng.normal(size=9)
+    for x in loop_states(11, 50):
         omega = input_matrix(params, x[2]).T @ x[3:6]
         p = mass_matrix(params) @ x[3:6]
         assert lyapunov(params, LOOP_GAINS, x[6:9], omega, p) == pytest.approx(v_from_state(params, LOOP_GAINS, x), rel=1e-12)
@@ -86,9 +88,7 @@ def test_lyapunov_function_matches_the_state_formula() -> None:
 def test_lyapunov_rate_is_the_derivative_along_the_flow(name: str) -> None:
     """dV/dt by a central difference along closed_loop_derivative equals lyapunov_rate."""
     params = PARAMS[name]
-    rng = np.random.default_rng(12)
-    for _ in range(20):
-        x = rng.normal(size=9)
+    for x in loop_states(12, 20):
         f = closed_loop_derivative(params, LOOP_GAINS, x)
         h = 1e-6
         numeric = (v_from_state(params, LOOP_GAINS, x + h * f) - v_from_state(params, LOOP_GAINS, x - h * f)) / (2 * h)
@@ -102,9 +102,7 @@ def test_closed_loop_solves_the_implicit_d_term(name: str) -> None:
     """The torque of the PID law, with Omegadot from the returned qddot, makes Newton give that qddot."""
     params = PARAMS[name]
     rng = np.random.default_rng(13)
-    for _ in range(50):
-        x = rng.normal(size=9)
-        h_e = rng.normal(size=3)
+    for x, h_e in zip(rng.normal(size=(50, 9)), rng.normal(size=(50, 3))):
         q, qdot, theta = x[:3], x[3:6], x[6:9]
         xdot = closed_loop_derivative(params, LOOP_GAINS, x, h_e)
         qddot = xdot[3:6]
@@ -265,14 +263,20 @@ def test_reset_forgets_the_state() -> None:
 # --------------------------------------------------------------------------- references and validation
 
 
-def test_references_are_the_inverse_kinematics() -> None:
+def test_references_are_the_inverse_kinematics(geometric_wheel_rates) -> None:
+    """Omega* = G^T qdot* and Omega* = E eta*, against the wheel rates of the geometry."""
     params = BaseParameters(wheel_radius=0.05, base_radius=0.2)
     phi, qdot = 0.8, np.array([0.3, -0.4, 1.2])
     G = input_matrix(params, phi)
     assert_allclose(reference_from_world(params, phi, qdot), G.T @ qdot, rtol=1e-12)
+    assert_allclose(reference_from_world(params, phi, qdot), geometric_wheel_rates(params, phi, qdot), rtol=1e-12)
     eta = np.array([0.3, -0.4, 1.2])
-    assert_allclose(reference_from_chassis(params, eta), wheel_matrix(params) @ eta, rtol=1e-12)
-    assert_allclose(reference_from_chassis(params, eta), chassis_to_wheel_rates(params, eta), rtol=1e-12)
+    at_zero_yaw = geometric_wheel_rates(params, 0.0, eta)  # at phi = 0 the chassis twist is qdot
+    assert_allclose(reference_from_chassis(params, eta), at_zero_yaw, rtol=1e-12)
+    # a chassis-frame command needs no pose: E eta = G(q)^T R(q)^T eta for any yaw
+    c, s = np.cos(phi), np.sin(phi)
+    world = np.array([c * eta[0] - s * eta[1], s * eta[0] + c * eta[1], eta[2]])
+    assert_allclose(reference_from_chassis(params, eta), geometric_wheel_rates(params, phi, world), rtol=1e-12)
 
 
 def test_scalar_gains_broadcast() -> None:

@@ -1,6 +1,8 @@
-"""Structural properties of M, C, J(x), R(x), and the erratum of the printed M33."""
+"""Structural properties of M, C, J(x), R(x), the erratum of the printed M33, the package exports."""
 
 from __future__ import annotations
+
+import importlib
 
 import numpy as np
 import pytest
@@ -17,14 +19,13 @@ from omnibase_model import (
     interconnection_matrix,
     mass_matrix,
     output,
-    supplied_power,
     state_derivative,
-    world_to_wheel_rates,
+    supplied_power,
 )
 
 
 def test_erratum(draw_parameters) -> None:
-    """M33 from M_b + G I_r G^T is I_b + 3 J_r L^2 / r^2, not the printed I_b + 3 J_r L^2 / (2 r^2)."""
+    """M33 from M_b + G I_r G^T (7) is I_b + 3 J_r L^2 / r^2, not the printed I_b + 3 J_r L^2 / (2 r^2) of (8)."""
     rng = np.random.default_rng(10)
     for _ in range(50):
         p = draw_parameters(rng, False)
@@ -43,6 +44,7 @@ def test_erratum(draw_parameters) -> None:
 
 
 def test_mass_matrix_constant_and_positive_definite(draw_parameters) -> None:
+    """M (7) does not depend on phi (Remark 2), is symmetric positive definite, G G^T is diagonal."""
     rng = np.random.default_rng(11)
     for _ in range(50):
         p = draw_parameters(rng, True)
@@ -58,6 +60,7 @@ def test_mass_matrix_constant_and_positive_definite(draw_parameters) -> None:
 
 
 def test_coriolis_skew_and_closed_form(draw_parameters) -> None:
+    """C = G I_r Gdot^T (7) is skew and equals the closed form of (8)."""
     rng = np.random.default_rng(12)
     for _ in range(50):
         p = draw_parameters(rng, False)
@@ -69,10 +72,14 @@ def test_coriolis_skew_and_closed_form(draw_parameters) -> None:
 
 
 @pytest.mark.parametrize('friction', [False, True], ids=['frictionless', 'friction'])
-def test_port_hamiltonian_structure(friction: bool, draw_cases) -> None:
-    """J skew, R symmetric PSD (zero without friction), y = [qdot; Omega], dH/dt = u^T y - d."""
+def test_port_hamiltonian_structure(friction: bool, draw_cases, geometric_wheel_rates, closed_form_mass) -> None:
+    """(21): J skew, R symmetric PSD (zero without friction), y = [qdot; Omega], dH/dt = u^T y - d (Sec. III-D).
+
+    The momentum, the wheel rates, the energy and G come from the geometry and the closed-form
+    M, not from the package's kinematics.
+    """
     for p, q, qdot, tau, h_e in draw_cases(13 + friction, 100, friction):
-        M = mass_matrix(p)
+        M = np.diag(closed_form_mass(p))
         x = np.concatenate([q, M @ qdot])
         u = np.concatenate([h_e, tau])
         J, R = interconnection_matrix(p, x), dissipation_matrix(p, x)
@@ -81,7 +88,7 @@ def test_port_hamiltonian_structure(friction: bool, draw_cases) -> None:
         eigen = np.linalg.eigvalsh(R)
         assert eigen.min() >= -1e-12 * max(eigen.max(), 1.0)
         assert (np.abs(R).max() == 0.0) == (not friction)
-        omega = world_to_wheel_rates(p, q[2], qdot)
+        omega = geometric_wheel_rates(p, q[2], qdot)
         assert_allclose(output(p, x), np.concatenate([qdot, omega]), rtol=1e-10, atol=1e-12 * np.abs(omega).max())
         assert_allclose(dissipated_power(p, x), p.wheel_friction * omega @ omega, rtol=1e-10, atol=1e-300)
         # dH/dt along the flow, by the chain rule on H = 1/2 p^T M^-1 p
@@ -90,6 +97,34 @@ def test_port_hamiltonian_structure(friction: bool, draw_cases) -> None:
         power = supplied_power(p, x, u) - dissipated_power(p, x)
         assert_allclose(dH, power, rtol=1e-9, atol=1e-11 * (abs(supplied_power(p, x, u)) + 1))
         assert_allclose(hamiltonian(p, x), 0.5 * qdot @ M @ qdot, rtol=1e-12)
+        # H is the kinetic energy of the chassis and of the three spinning wheels
+        kinetic = 0.5 * (p.base_mass * qdot[:2] @ qdot[:2] + p.base_inertia * qdot[2] ** 2 + p.wheel_inertia * omega @ omega)
+        assert_allclose(hamiltonian(p, x), kinetic, rtol=1e-12)
         g = input_matrix_ph(p, x)
-        assert_allclose(g[3:, 3:], input_matrix(p, q[2]), atol=0)
+        G_geometric = geometric_wheel_rates(p, q[2], np.eye(3))  # row j: Omega for qdot = e_j, i.e. G
+        assert_allclose(g[3:, 3:], G_geometric, rtol=1e-12, atol=1e-12 * np.abs(G_geometric).max())
+        assert_allclose(g[3:, :3], np.eye(3), atol=0)
         assert np.all(g[:3] == 0)
+
+
+MODULES = ['bond_graph', 'exceptions', 'integrators', 'kinematics', 'lagrange', 'newton', 'parameters', 'pid',
+           'port_hamiltonian', 'validation']
+
+
+@pytest.mark.parametrize('module_name', MODULES)
+def test_package_exports_every_public_name(module_name: str) -> None:
+    """``omnibase_model`` re-exports each module's ``__all__``, and its docstring names the file."""
+    package = importlib.import_module('omnibase_model')
+    module = importlib.import_module(f'omnibase_model.{module_name}')
+    assert module.__all__, module_name
+    for name in module.__all__:
+        assert name in package.__all__, name
+        assert getattr(package, name) is getattr(module, name), name
+    assert module_name in package.__doc__
+
+
+def test_package_all_is_exactly_the_modules_names() -> None:
+    package = importlib.import_module('omnibase_model')
+    names = [name for m in MODULES for name in importlib.import_module(f'omnibase_model.{m}').__all__]
+    assert sorted(package.__all__) == sorted(names)
+    assert len(set(package.__all__)) == len(package.__all__)

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from omnibase_model import coriolis_matrix, mass_matrix
+from omnibase_model import BaseParameters, coriolis_matrix, mass_matrix
 
 sp = pytest.importorskip('sympy')
 
@@ -62,14 +62,19 @@ def symbolic():
     return M, velocity_terms, naive_velocity_terms, symbols
 
 
+def substitutions(s: dict, p: BaseParameters, phi: float) -> dict:
+    """Values for the symbols of the parameters and of the yaw."""
+    return {s['r']: p.wheel_radius, s['L']: p.base_radius, s['m']: p.base_mass,
+            s['I']: p.base_inertia, s['J']: p.wheel_inertia, s['phi']: phi}
+
+
 def test_symbolic_mass_matrix(symbolic, draw_parameters) -> None:
     M, _, _, s = symbolic
     rng = np.random.default_rng(30)
     for _ in range(10):
         p = draw_parameters(rng, False)
         phi = rng.uniform(-7, 7)
-        values = {s['r']: p.wheel_radius, s['L']: p.base_radius, s['m']: p.base_mass,
-                  s['I']: p.base_inertia, s['J']: p.wheel_inertia, s['phi']: phi}
+        values = substitutions(s, p, phi)
         numeric = np.array(M.subs(values).evalf(), dtype=float)
         assert_allclose(numeric, mass_matrix(p, phi), rtol=1e-12, atol=1e-12 * numeric.max())
 
@@ -80,9 +85,7 @@ def test_symbolic_coriolis(symbolic, draw_parameters) -> None:
     for _ in range(10):
         p = draw_parameters(rng, False)
         phi, qdot = rng.uniform(-7, 7), rng.normal(size=3) * [1, 1, 4]
-        values = {s['r']: p.wheel_radius, s['L']: p.base_radius, s['m']: p.base_mass,
-                  s['I']: p.base_inertia, s['J']: p.wheel_inertia, s['phi']: phi,
-                  **dict(zip(s['v'], qdot))}
+        values = {**substitutions(s, p, phi), **dict(zip(s['v'], qdot))}
         numeric = np.array(velocity_terms.subs(values).evalf(), dtype=float).ravel()
         expected = coriolis_matrix(p, qdot[2], phi) @ qdot
         assert np.abs(expected).max() > 0
