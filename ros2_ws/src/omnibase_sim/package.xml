@@ -10,12 +10,15 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>omnibase_model</exec_depend>
   <exec_depend>omnibase_msgs</exec_depend>
+  <exec_depend>omnibase_ros</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <!-- tf2_msgs is used when present (stock installs); the node runs without it -->
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -7,7 +7,7 @@ from collections.abc import Callable, Sequence
 from typing import Protocol
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -19,8 +19,23 @@ class StoppableNode(Protocol):
     def destroy_node(self) -> None: ...
 
 
+SIGNAL_CHECK_PERIOD = 0.2  # s: how often the executor returns to Python, where signals are handled
+
+
 def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
+
+
+def _spin(node: Node) -> None:
+    """Spin like ``rclpy.spin``, but come back to Python now and then so that signals are seen."""
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=SIGNAL_CHECK_PERIOD)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
 
 
 def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -> int:
@@ -28,7 +43,8 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -
 
     rclpy's own signal handlers would shut the context down before a node could publish its last
     message, so SIGINT and SIGTERM raise KeyboardInterrupt here instead, and the context is shut
-    down after ``on_shutdown()``.  A ValueError while the node is built (an invalid parameter) is
+    down after ``on_shutdown()``; the executor wakes every ``SIGNAL_CHECK_PERIOD`` so that Python
+    sees the signal even on an idle node.  A ValueError while the node is built (an invalid parameter) is
     logged as one line and gives exit code 2.
     """
     rclpy.init(args=list(args) if args is not None else None,
@@ -39,7 +55,7 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -
     code = 0
     try:
         node = make_node()
-        rclpy.spin(node)
+        _spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as error:

@@ -14,6 +14,7 @@ from typing import Any
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -127,7 +128,10 @@ def declare_parameters(node: Node, specs: Sequence[ParameterSpec],
     by_name = {spec.name: spec for spec in specs}
     values = {}
     for spec in specs:
-        declared = node.declare_parameter(spec.name, spec.default, spec.descriptor())
+        try:
+            declared = node.declare_parameter(spec.name, spec.default, spec.descriptor())
+        except (InvalidParameterValueException, InvalidParameterTypeException) as error:
+            raise ParameterValueError(f'{spec.name}: {error}') from None  # rclpy's own range/type check
         values[spec.name] = spec.coerce(declared.value)
     node.add_on_set_parameters_callback(lambda params: _validate(by_name, params))
     if on_change is not None:

@@ -1,0 +1,228 @@
+"""How well the simulator holds its physics rate: real-time factor, late steps, CPU share.
+
+    source env.sh && python benchmarks/simulator_realtime.py [--seconds 20]
+
+Runs the installed simulator at physics 1 kHz with the state topics at 100 Hz (alone, then
+with the others) and at 1 kHz, with a controller and a recorder beside it (stand-ins written below: the controller
+answers every joint state with a torque command, the recorder takes every message of every topic
+the simulator publishes, /clock included, as serialised bytes, as rosbag2 does); then alone with
+``real_time_factor: 0`` for the highest real-time factor.  Late steps and the real-time factor
+come from the simulator's own /diagnostics reports, CPU shares from /proc (user + system time
+over the measured window, 100 % = one core).
+
+First it measures the machine itself: a bare Python loop sleeping to 1 kHz deadlines and doing
+nothing else misses some slots on a loaded or virtual machine too; the simulator's late steps
+are to be read against that baseline.
+
+Target (issue 4): 1 kHz held with < 0.1 % late steps and < 25 % of one core.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / 'tests'))
+
+from ros_harness import NodeProcess  # noqa: E402
+
+NAMESPACE = f'/bench{os.getpid()}'
+WARM_UP_S = 3.0
+
+
+@dataclass
+class Result:
+    label: str
+    real_time_factor: float
+    late_steps: int
+    paced_steps: int
+    cpu: dict[str, float]
+    machine: tuple[float, float]
+    """Share of the machine's CPU time that was busy, and stolen by the hypervisor."""
+
+
+def machine_times() -> list[int]:
+    """The aggregate CPU times of /proc/stat: user nice system idle iowait irq softirq steal."""
+    return [int(v) for v in Path('/proc/stat').read_text().split('\n', 1)[0].split()[1:9]]
+
+
+def machine_shares(before: list[int], after: list[int]) -> tuple[float, float]:
+    delta = [b - a for a, b in zip(before, after)]
+    total = sum(delta) or 1
+    return (total - delta[3] - delta[4]) / total, delta[7] / total
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process (s)."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def baseline(seconds: float) -> tuple[float, float]:
+    """Share of 1 kHz deadlines a do-nothing sleep loop misses by a full period, and its CPU share."""
+    period, late = 1_000_000, 0
+    steps = int(seconds * 1000)
+    cpu0, anchor = time.process_time(), time.monotonic_ns()
+    for k in range(1, steps + 1):
+        due = anchor + k * period
+        remaining = due - time.monotonic_ns()
+        if remaining > 0:
+            time.sleep(remaining / 1e9)
+        late += time.monotonic_ns() >= due + period
+    return late / steps, (time.process_time() - cpu0) / seconds
+
+
+def measure(label: str, seconds: float, sim_params: dict, helpers: tuple[str, ...]) -> Result:
+    """Run the simulator (and helper roles) and read its diagnostics over ``seconds`` after warm-up."""
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    node = rclpy.create_node(f'bench_{os.getpid()}_{len(label)}')
+    reports: list[tuple[float, dict[str, str]]] = []
+    name = f'{NAMESPACE}/simulator: physics'
+
+    def on_report(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name == name:
+                reports.append((time.monotonic(), {kv.key: kv.value for kv in status.values}))
+
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_report, 10)
+    params = {'physics_rate': 1000, 'diagnostics_period': 1.0, **sim_params}
+    processes = {'simulator': NodeProcess('omnibase_sim', 'simulator', params=params, namespace=NAMESPACE)}
+    for role in helpers:
+        processes[role] = _Helper(role)
+    try:
+        _spin_for(node, WARM_UP_S)
+        first = len(reports)
+        cpu0 = {role: cpu_seconds(p.process.pid) for role, p in processes.items()}
+        wall0, stat0 = time.monotonic(), machine_times()
+        _spin_for(node, seconds)
+        wall = time.monotonic() - wall0
+        cpu = {role: (cpu_seconds(p.process.pid) - cpu0[role]) / wall for role, p in processes.items()}
+        machine = machine_shares(stat0, machine_times())
+    finally:
+        for process in processes.values():
+            process.stop()
+        node.destroy_node()
+    window = reports[first:]
+    if len(window) < 2:
+        raise RuntimeError(f'{label}: too few diagnostics reports ({len(window)}); did the simulator start?')
+    (t0, v0), (t1, v1) = window[0], window[-1]
+    factor = (float(v1['sim_time']) - float(v0['sim_time'])) / (t1 - t0)
+    late = sum(int(v['late_steps']) for _, v in window[1:])
+    paced = sum(int(v['paced_steps']) for _, v in window[1:])
+    return Result(label, factor, late, paced, cpu, machine)
+
+
+def _spin_for(node, seconds: float) -> None:
+    import rclpy
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+
+
+class _Helper:
+    """This script run as a stand-in controller or recorder in its own process group."""
+
+    def __init__(self, role: str) -> None:
+        self.process = subprocess.Popen([sys.executable, __file__, '--role', role, '--namespace', NAMESPACE],
+                                        start_new_session=True, stdout=subprocess.DEVNULL)
+
+    def stop(self) -> None:
+        self.process.terminate()
+        try:
+            self.process.wait(10)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait(10)
+
+
+def run_controller(namespace: str) -> None:
+    """Answer every joint state with a wheel-rate feedback torque stamped with its stamp."""
+    import rclpy
+    from omnibase_msgs.msg import WheelTorqueCommand
+    from sensor_msgs.msg import JointState
+
+    node = rclpy.create_node('standin_controller', namespace=namespace)
+    publisher = node.create_publisher(WheelTorqueCommand, 'wheel_torque_cmd', 10)
+
+    def answer(msg: JointState) -> None:
+        command = WheelTorqueCommand()
+        command.header.stamp = msg.header.stamp
+        command.torque = [0.05 * math.tanh(ref - rate) for ref, rate in zip((1.5, -1.0, 0.5), msg.velocity)]
+        publisher.publish(command)
+
+    node.create_subscription(JointState, 'joint_states', answer, 10)
+    rclpy.spin(node)
+
+
+def run_recorder(namespace: str) -> None:
+    """Take every message of the simulator's topics and /clock as serialised bytes."""
+    import rclpy
+    from nav_msgs.msg import Odometry
+    from omnibase_msgs.msg import EnergyState, RollingForces, WheelTorqueCommand
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+
+    node = rclpy.create_node('standin_recorder', namespace=namespace)
+    kept: list[bytes] = []
+    topics = {'odom': Odometry, 'joint_states': JointState, 'energy': EnergyState,
+              'rolling_forces': RollingForces, 'wheel_torque_cmd': WheelTorqueCommand, '/clock': Clock}
+    for topic, message_type in topics.items():
+        node.create_subscription(message_type, topic, kept.append, 100, raw=True)
+    rclpy.spin(node)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--seconds', type=float, default=20.0, help='measured window per run (s)')
+    parser.add_argument('--role', choices=('controller', 'recorder'), help=argparse.SUPPRESS)
+    parser.add_argument('--namespace', default=NAMESPACE, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    import rclpy
+    import rclpy.executors
+    rclpy.init()
+    try:
+        if args.role == 'controller':
+            run_controller(args.namespace)
+        elif args.role == 'recorder':
+            run_recorder(args.namespace)
+        else:
+            report(args.seconds)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        rclpy.try_shutdown()
+
+
+def report(seconds: float) -> None:
+    print(f'machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}')
+    late_share, cpu = baseline(min(seconds, 10.0))
+    print(f'baseline: a bare Python loop sleeping to 1 kHz deadlines misses {100 * late_share:.2f} % of its '
+          f'slots and uses {100 * cpu:.1f} % of a core')
+    runs = [
+        measure('physics 1 kHz, state 100 Hz, alone', seconds,
+                {'publish_rate': 100, 'real_time_factor': 1.0}, ()),
+        measure('physics 1 kHz, state 100 Hz, with controller + recorder', seconds,
+                {'publish_rate': 100, 'real_time_factor': 1.0}, ('controller', 'recorder')),
+        measure('physics 1 kHz, state 1 kHz, with controller + recorder', seconds,
+                {'publish_rate': 1000, 'real_time_factor': 1.0}, ('controller', 'recorder')),
+        measure('physics 1 kHz, state 100 Hz, alone, real_time_factor 0', seconds,
+                {'publish_rate': 100, 'real_time_factor': 0.0}, ()),
+    ]
+    for run in runs:
+        cpu = ', '.join(f'{role} {100 * share:.1f} %' for role, share in run.cpu.items())
+        late = f'{run.late_steps} of {run.paced_steps} late ({100 * run.late_steps / run.paced_steps:.3f} %)' \
+            if run.paced_steps else 'unpaced'
+        print(f'{run.label}:\n  real-time factor {run.real_time_factor:.3f}, {late}\n  CPU of one core: {cpu}'
+              f'\n  machine: {100 * run.machine[0]:.0f} % busy, {100 * run.machine[1]:.1f} % stolen by the hypervisor')
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,50 @@
+# Parameters of the omnibase simulator (ros2 run omnibase_sim simulator), every one with its default.
+#   ./omnibase.sh run omnibase_sim simulator --ros-args --params-file ros2_ws/src/omnibase_sim/config/simulator.yaml
+# "read-only": fixed after start (ros2 param set refuses it). The others may change at run time.
+# The key /**/simulator applies the file to a node named simulator in any namespace (robot1/simulator).
+/**/simulator:
+  ros__parameters:
+    # --- physical parameters (omnibase_model.BaseParameters), SI units, read-only
+    wheel_radius: 0.04        # r, wheel radius (m), > 0
+    base_radius: 0.13         # L, distance from the centre of mass to each wheel (m), > 0
+    base_mass: 11.0           # m_b, chassis mass (kg), > 0
+    base_inertia: 0.18        # I_b, chassis yaw inertia (kg m^2), > 0
+    wheel_inertia: 0.0003     # J_r, spin inertia of each wheel (kg m^2), > 0
+    wheel_friction: 0.0       # b, viscous axle friction (N m s/rad), >= 0; the wheel feels -b Omega_r
+
+    # --- start state, read-only (the reset service moves the base later)
+    initial_x: 0.0            # m, odom frame
+    initial_y: 0.0            # m, odom frame
+    initial_yaw: 0.0          # rad, odom frame, in [-pi, pi]
+
+    # --- rates and pacing
+    physics_rate: 1000        # integer Hz, read-only: dt = 1 / physics_rate of sim time, always
+    publish_rate: 100         # integer Hz of sim time for odom, joint_states, energy, rolling_forces, /tf;
+                              # must divide physics_rate; in lockstep it is the control period
+    real_time_factor: 1.0     # sim seconds per wall second; 0 = as fast as possible; late steps are
+                              # caught up in whole steps and counted, never by stretching dt
+    thread_priority: 50       # read-only; SCHED_FIFO priority (1-99) of the physics thread while
+                              # real_time_factor > 0 (as ros2_control's controller_manager); 0 = normal
+                              # scheduling; needs CAP_SYS_NICE or an rtprio limit, else one log line
+    start_paused: false       # read-only; start paused, then use the resume or step service
+    lockstep: false           # read-only; after each control period wait for the wheel_torque_cmd
+                              # whose header.stamp is that period's sim time (repeatable closed loops);
+                              # the first state (t = 0) goes out once joint_states has a subscriber
+                              # and wheel_torque_cmd a publisher
+    lockstep_timeout: 2.0     # wall s to wait for that command; then logged, and the held torque goes on
+
+    # --- inputs
+    command_timeout: 0.1      # sim s a torque command is held; older, the wheels get zero torque (one warning)
+    max_wheel_torque: 2.0     # N m, > 0; larger commands are clipped (and reported)
+    disturbance_duration: 0.1 # sim s each WrenchStamped on `disturbance` acts for, from the next step
+                              # (lockstep: the next control period); force.x, force.y, torque.z in
+                              # the fixed frame (frame_id odom or empty); a new one replaces the last
+
+    # --- frames and odometry
+    frame_prefix: ""          # read-only; prepended to odom, base_link and the wheel joint names
+    publish_tf: true          # read-only; odom -> base_link on /tf (when tf2_msgs is installed)
+    pose_covariance_diagonal: [0.001, 0.001, 0.001, 0.001, 0.001, 0.01]   # x, y, z, roll, pitch, yaw
+    twist_covariance_diagonal: [0.001, 0.001, 0.001, 0.001, 0.001, 0.01]  # vx, vy, vz, wx, wy, wz
+
+    # --- diagnostics
+    diagnostics_period: 10.0  # wall s, read-only; log line and /diagnostics: real-time factor, late steps

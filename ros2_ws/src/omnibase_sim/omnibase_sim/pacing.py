@@ -1,0 +1,63 @@
+"""Pacing fixed simulation steps against a monotonic wall clock at a real-time factor.
+
+Step k after the anchor is due at ``anchor + k * dt / real_time_factor`` of wall time.  The
+pacer sleeps until that deadline; when the process has fallen behind it does not sleep, so the
+missed steps run back to back (whole steps, dt unchanged) until it has caught up.  A step is
+*late* when it starts after the deadline of the step that follows it, i.e. it missed its slot.
+With a real-time factor of 0 steps run as fast as possible and none is late.
+"""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+__all__ = ['Pacer']
+
+
+class Pacer:
+    """Deadlines for steps of ``dt_ns`` sim nanoseconds at ``factor`` sim seconds per wall second.
+
+    ``clock`` returns monotonic nanoseconds; ``sleep(seconds)`` waits and returns True when the
+    wait was interrupted (e.g. ``threading.Event().wait``).
+    """
+
+    def __init__(self, dt_ns: float, factor: float, sleep: Callable[[float], bool],
+                 clock: Callable[[], int] = time.monotonic_ns) -> None:
+        self._dt_ns = dt_ns
+        self._sleep = sleep
+        self._clock = clock
+        self.paced_steps = 0
+        """Steps run with a deadline (factor > 0)."""
+        self.late_steps = 0
+        """Of those, the steps that missed their slot."""
+        self.factor = factor
+
+    @property
+    def factor(self) -> float:
+        """Sim seconds per wall second; 0 is as fast as possible."""
+        return self._factor
+
+    @factor.setter
+    def factor(self, factor: float) -> None:
+        self._factor = factor
+        self._period_ns = self._dt_ns / factor if factor > 0 else 0.0
+        self.restart()
+
+    def restart(self) -> None:
+        """Make the next step due one wall period from now (after a pause or a wait)."""
+        self._anchor_ns = self._clock()
+        self._index = 1
+
+    def wait(self) -> bool | None:
+        """Sleep until the next step is due; return whether it is late, None when interrupted."""
+        if self._period_ns == 0.0:
+            return False
+        due_ns = self._anchor_ns + round(self._index * self._period_ns)
+        remaining_ns = due_ns - self._clock()
+        if remaining_ns > 0 and self._sleep(remaining_ns / 1e9):
+            return None
+        self._index += 1
+        late = self._clock() >= due_ns + self._period_ns
+        self.paced_steps += 1
+        self.late_steps += late
+        return late

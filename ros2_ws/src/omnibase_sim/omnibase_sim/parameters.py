@@ -1,0 +1,100 @@
+"""The simulator's parameters, declared once from this table (``config/simulator.yaml`` lists them).
+
+Physical parameters, the initial pose, ``physics_rate`` (it fixes the discrete model) and the
+modes are read-only after start; the publishing rate, the real-time factor, the limits, the
+timeouts and the covariances may change at run time.
+"""
+from __future__ import annotations
+
+import math
+
+from omnibase_model import BaseParameters
+from omnibase_ros.parameters import ParameterSpec
+
+__all__ = ['PHYSICAL_PARAMETERS', 'SIMULATOR_PARAMETERS', 'rate_conflict']
+
+_MODEL = BaseParameters()
+
+
+def _six_values(values: list[float]) -> str | None:
+    return None if len(values) == 6 else f'needs 6 values (x, y, z, roll, pitch, yaw), got {len(values)}'
+
+
+def rate_conflict(physics_rate: int, publish_rate: int) -> str | None:
+    """Why ``publish_rate`` cannot go with ``physics_rate``, or None.
+
+    State messages go out every ``physics_rate / publish_rate`` physics steps (one control period
+    in lockstep), so the division must be exact.
+    """
+    if publish_rate > physics_rate or physics_rate % publish_rate:
+        return f'publish_rate {publish_rate} Hz must divide physics_rate {physics_rate} Hz'
+    return None
+
+
+def _positive(name: str, default: float, description: str, maximum: float) -> ParameterSpec:
+    return ParameterSpec(name, float, default, description, minimum=0.0, exclusive_minimum=True,
+                         maximum=maximum, read_only=True)
+
+
+PHYSICAL_PARAMETERS: tuple[ParameterSpec, ...] = (
+    _positive('wheel_radius', _MODEL.wheel_radius, 'r, wheel radius (m)', 1.0),
+    _positive('base_radius', _MODEL.base_radius, 'L, distance from the centre of mass to each wheel (m)', 10.0),
+    _positive('base_mass', _MODEL.base_mass, 'm_b, chassis mass (kg)', 1e4),
+    _positive('base_inertia', _MODEL.base_inertia, 'I_b, chassis yaw inertia (kg m^2)', 1e4),
+    _positive('wheel_inertia', _MODEL.wheel_inertia, 'J_r, spin inertia of each wheel (kg m^2)', 100.0),
+    ParameterSpec('wheel_friction', float, _MODEL.wheel_friction,
+                  'b, viscous friction of each wheel axle (N m s/rad); the wheel feels -b Omega_r',
+                  minimum=0.0, maximum=100.0, read_only=True),
+)
+"""The fields of :class:`omnibase_model.BaseParameters` the simulator integrates with."""
+
+SIMULATOR_PARAMETERS: tuple[ParameterSpec, ...] = PHYSICAL_PARAMETERS + (
+    ParameterSpec('initial_x', float, 0.0, 'start position x in odom (m)', minimum=-1e6, maximum=1e6,
+                  read_only=True),
+    ParameterSpec('initial_y', float, 0.0, 'start position y in odom (m)', minimum=-1e6, maximum=1e6,
+                  read_only=True),
+    ParameterSpec('initial_yaw', float, 0.0, 'start yaw in odom (rad)', minimum=-math.pi, maximum=math.pi,
+                  read_only=True),
+    ParameterSpec('physics_rate', int, 1000, 'integration rate (Hz): dt = 1 / physics_rate of sim time',
+                  minimum=1, maximum=100_000, read_only=True),
+    ParameterSpec('publish_rate', int, 100,
+                  'rate of odom, joint_states, energy, rolling_forces, /tf (Hz of sim time); '
+                  'must divide physics_rate; one control period in lockstep',
+                  minimum=1, maximum=100_000),
+    ParameterSpec('real_time_factor', float, 1.0,
+                  'sim seconds per wall second; 0 runs as fast as possible', minimum=0.0, maximum=1000.0),
+    ParameterSpec('thread_priority', int, 50,
+                  'SCHED_FIFO priority (1-99) of the physics thread while paced (real_time_factor > 0); '
+                  '0 keeps normal scheduling; needs CAP_SYS_NICE or an rtprio limit, else one log line',
+                  minimum=0, maximum=99, read_only=True),
+    ParameterSpec('start_paused', bool, False, 'start paused (use the resume or step service)',
+                  read_only=True),
+    ParameterSpec('lockstep', bool, False,
+                  'after each control period wait for the torque command stamped with its time',
+                  read_only=True),
+    ParameterSpec('lockstep_timeout', float, 2.0,
+                  'wall time (s) to wait for that command before going on with the held torque',
+                  minimum=0.0, exclusive_minimum=True, maximum=3600.0),
+    ParameterSpec('command_timeout', float, 0.1,
+                  'sim time (s) a torque command is held; older commands fall back to zero torque',
+                  minimum=0.0, exclusive_minimum=True, maximum=3600.0),
+    ParameterSpec('max_wheel_torque', float, 2.0,
+                  'wheel motor torque limit (N m); larger commands are clipped (inf: no limit)',
+                  minimum=0.0, exclusive_minimum=True, maximum=math.inf),
+    ParameterSpec('disturbance_duration', float, 0.1,
+                  'sim time (s) each wrench received on disturbance is applied for',
+                  minimum=0.0, exclusive_minimum=True, maximum=3600.0),
+    ParameterSpec('frame_prefix', str, '', 'prepended to frame ids and joint names (multi-robot)',
+                  read_only=True),
+    ParameterSpec('publish_tf', bool, True, 'broadcast odom -> base_link on /tf (when tf2_msgs exists)',
+                  read_only=True),
+    ParameterSpec('pose_covariance_diagonal', list, [0.001, 0.001, 0.001, 0.001, 0.001, 0.01],
+                  'odom pose covariance diagonal (x, y, z, roll, pitch, yaw)',
+                  minimum=0.0, maximum=1e12, check=_six_values),
+    ParameterSpec('twist_covariance_diagonal', list, [0.001, 0.001, 0.001, 0.001, 0.001, 0.01],
+                  'odom twist covariance diagonal (vx, vy, vz, wx, wy, wz)',
+                  minimum=0.0, maximum=1e12, check=_six_values),
+    ParameterSpec('diagnostics_period', float, 10.0,
+                  'wall time (s) between diagnostics (log line and /diagnostics): late steps, real-time factor',
+                  minimum=0.1, maximum=3600.0, read_only=True),
+)

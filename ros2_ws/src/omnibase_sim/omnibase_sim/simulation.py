@@ -1,0 +1,188 @@
+"""Fixed-step simulation of one base: the model's midpoint integrator with held inputs (no ROS).
+
+Sim time is integer nanoseconds, ``t = steps * 1e9 // physics_rate``: every step adds dt = 1 /
+``physics_rate`` s (to the nanosecond), whatever the wall clock does.  The input
+``u = [h_e; tau]`` of (21) is held between steps; new commands and wrenches wait as *pending*
+until :meth:`Simulation.latch` applies them at the current step, so that the caller decides at
+which step an input takes effect (every step when running free, at control-period boundaries in
+lockstep).
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+from omnibase_model import (BaseParameters, MidpointIntegrator, RollingForces, chassis_to_world,
+                            dissipated_power, hamiltonian, mass_matrix, output, rolling_forces,
+                            validate_state, world_to_chassis)
+from omnibase_model.validation import as_vector
+
+from .commands import clip_torque
+
+__all__ = ['NS_PER_S', 'Simulation', 'Snapshot']
+
+NS_PER_S = 1_000_000_000
+_ZERO = (0.0, 0.0, 0.0)
+
+
+class Snapshot(NamedTuple):
+    """What the simulator publishes about one instant (SI units, REP 103 axes)."""
+
+    time_ns: int
+    pose: tuple[float, float, float]
+    """x, y (m), yaw (rad) in odom; yaw unwrapped."""
+    twist: NDArray[np.float64]
+    """eta = [vx, vy, wz] in base_link (m/s, m/s, rad/s)."""
+    wheel_angles: list[float]
+    """theta_r (rad)."""
+    wheel_rates: NDArray[np.float64]
+    """Omega_r (rad/s)."""
+    torque: list[float]
+    """Wheel torques applied over the last step (N m)."""
+    wrench: list[float]
+    """External wrench h_e applied over the last step, fixed frame (N, N, N m)."""
+    hamiltonian: float
+    supplied_power: float
+    dissipated_power: float
+    supplied_energy: float
+    dissipated_energy: float
+    balance_residual: float
+    rolling: RollingForces
+
+
+class Simulation:
+    """One base integrated at ``physics_rate`` with :class:`omnibase_model.MidpointIntegrator`.
+
+    Parameters
+    ----------
+    params : BaseParameters
+    physics_rate : int
+        Steps per second of sim time.
+    torque_limit : float
+        Commands are clipped to +-torque_limit (N m).
+    command_timeout : float
+        A torque held longer than this (s of sim time) falls back to zero.
+    pose, twist : sequence of 3 floats
+        Start pose [x, y, yaw] in odom and chassis velocity eta in base_link.
+    """
+
+    def __init__(self, params: BaseParameters, physics_rate: int, *, torque_limit: float = math.inf,
+                 command_timeout: float = 0.1, pose: Sequence[float] = _ZERO,
+                 twist: Sequence[float] = _ZERO) -> None:
+        self.params = params
+        self.physics_rate = physics_rate
+        self._integrator = MidpointIntegrator(params, 1.0 / physics_rate)
+        self._torque_limit = torque_limit
+        self.command_timeout = command_timeout
+        self.steps = 0
+        """Physics steps since start; sim time never goes back, not even on reset."""
+        self.reset(pose, twist)
+
+    @property
+    def time_ns(self) -> int:
+        """Sim time (ns)."""
+        return self.steps * NS_PER_S // self.physics_rate
+
+    @property
+    def command_timeout(self) -> float:
+        """Sim time (s) a torque command is held."""
+        return self._timeout_ns / NS_PER_S
+
+    @command_timeout.setter
+    def command_timeout(self, seconds: float) -> None:
+        self._timeout_ns = round(seconds * NS_PER_S)
+
+    @property
+    def torque_limit(self) -> float:
+        """Torque limit (N m); a lower limit also clips the held and pending torques."""
+        return self._torque_limit
+
+    @torque_limit.setter
+    def torque_limit(self, limit: float) -> None:
+        self._torque_limit = limit
+        self._set_input(self._u[:3], clip_torque(self._u[3:], limit)[0])
+        if self._pending_torque is not None:
+            self._pending_torque = clip_torque(self._pending_torque, limit)[0]
+
+    def reset(self, pose: Sequence[float], twist: Sequence[float] = _ZERO) -> None:
+        """Put the base at ``pose`` moving with ``twist``, wheel angles zero; inputs and energy restart."""
+        pose = as_vector(pose, 'pose', 3)
+        qdot = chassis_to_world(pose[2], as_vector(twist, 'twist', 3))  # (1)
+        momentum = mass_matrix(self.params) @ qdot  # ptilde = M qdot (19)
+        self.state = validate_state(np.concatenate([pose, momentum, np.zeros(3)]))
+        self._u = [0.0] * 6
+        self._pending_torque: list[float] | None = None
+        self._pending_wrench: tuple[list[float], int] | None = None
+        self._torque_since_ns: int | None = None
+        self._wrench_until_ns: int | None = None
+        self.supplied_energy = 0.0
+        self.dissipated_energy = 0.0
+        self._h0 = hamiltonian(self.params, self.state[:6])
+        self.steps_since_reset = 0
+
+    def command(self, torque: Sequence[float]) -> bool:
+        """Make a validated torque pending, clipped to the limit; return whether it was clipped."""
+        self._pending_torque, clipped = clip_torque(torque, self._torque_limit)
+        return clipped
+
+    def push(self, wrench: Sequence[float], duration: float) -> None:
+        """Make a validated fixed-frame wrench [F_x, F_y, tau_z] pending, to act for ``duration`` s."""
+        self._pending_wrench = (list(wrench), round(duration * NS_PER_S))
+
+    def latch(self) -> None:
+        """Apply the pending torque and wrench from now on."""
+        now = self.time_ns
+        if self._pending_torque is not None:
+            self._set_input(self._u[:3], self._pending_torque)
+            self._torque_since_ns = now
+            self._pending_torque = None
+        if self._pending_wrench is not None:
+            wrench, duration_ns = self._pending_wrench
+            self._set_input(wrench, self._u[3:])
+            self._wrench_until_ns = now + duration_ns
+            self._pending_wrench = None
+
+    def step(self) -> bool:
+        """Advance one dt; return True when the held torque expired at this step (it is now zero)."""
+        now = self.time_ns
+        expired = self._torque_since_ns is not None and now - self._torque_since_ns > self._timeout_ns
+        if expired:
+            self._set_input(self._u[:3], _ZERO)
+            self._torque_since_ns = None
+        if self._wrench_until_ns is not None and now >= self._wrench_until_ns:
+            self._set_input(_ZERO, self._u[3:])
+            self._wrench_until_ns = None
+        supplied, dissipated = self._integrator.step(self.state, self._u)
+        self.supplied_energy += supplied
+        self.dissipated_energy += dissipated
+        self.steps += 1
+        self.steps_since_reset += 1
+        return expired
+
+    def snapshot(self) -> Snapshot:
+        """The published quantities, from the model's port-Hamiltonian functions (slow path)."""
+        params, x, u = self.params, self.state[:6], self._u
+        y = output(params, x)  # [qdot; Omega_r] (21)
+        h = hamiltonian(params, x)  # (19)
+        return Snapshot(
+            time_ns=self.time_ns,
+            pose=(x[0], x[1], x[2]),
+            twist=world_to_chassis(x[2], y[:3]),  # eta = R qdot (1)
+            wheel_angles=self.state[6:],
+            wheel_rates=y[3:],
+            torque=u[3:],
+            wrench=u[:3],
+            hamiltonian=h,
+            supplied_power=float(np.dot(u, y)),  # u^T y (21)
+            dissipated_power=dissipated_power(params, x),
+            supplied_energy=self.supplied_energy,
+            dissipated_energy=self.dissipated_energy,
+            balance_residual=(h - self._h0) - (self.supplied_energy - self.dissipated_energy),
+            rolling=rolling_forces(params, x, u),
+        )
+
+    def _set_input(self, wrench: Sequence[float], torque: Sequence[float]) -> None:
+        self._u = [*wrench, *torque]

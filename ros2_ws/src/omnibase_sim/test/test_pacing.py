@@ -1,0 +1,93 @@
+"""Pacing against a fake monotonic clock (deadlines, catch-up, late steps) and the rate reports."""
+from __future__ import annotations
+
+from omnibase_sim.pacing import Pacer
+
+MS = 1_000_000
+
+
+class FakeClock:
+    """Monotonic nanoseconds that move only when slept or when a test makes time pass."""
+
+    def __init__(self) -> None:
+        self.now = 0
+        self.sleeps: list[float] = []
+
+    def __call__(self) -> int:
+        return self.now
+
+    def sleep(self, seconds: float) -> bool:
+        self.sleeps.append(seconds)
+        self.now += round(seconds * 1e9)
+        return False
+
+
+def _pacer(factor: float, clock: FakeClock) -> Pacer:
+    return Pacer(1 * MS, factor, clock.sleep, clock)
+
+
+def test_on_time_steps_sleep_until_each_deadline() -> None:
+    clock = FakeClock()
+    pacer = _pacer(1.0, clock)
+    starts = []
+    for _ in range(5):
+        assert pacer.wait() is False
+        starts.append(clock.now)
+        clock.now += 200_000  # the step takes 0.2 ms
+    assert starts == [1 * MS, 2 * MS, 3 * MS, 4 * MS, 5 * MS]
+    assert (pacer.paced_steps, pacer.late_steps) == (5, 0)
+
+
+def test_real_time_factor_scales_the_wall_period() -> None:
+    clock = FakeClock()
+    pacer = _pacer(4.0, clock)
+    for _ in range(8):
+        pacer.wait()
+    assert clock.now == 2 * MS  # 8 steps of 1 ms of sim time in 2 ms of wall time
+
+
+def test_falling_behind_runs_the_missed_steps_back_to_back_and_counts_them() -> None:
+    clock = FakeClock()
+    pacer = _pacer(1.0, clock)
+    pacer.wait()  # step 1 due and run at 1 ms
+    clock.now += 4_500_000  # a stall: now 5.5 ms, steps 2-5 were due at 2-5 ms
+    late = [pacer.wait() for _ in range(5)]
+    # Steps 2, 3, 4 start after the deadline of their successor; step 5 (due 5 ms, next 6 ms) does not.
+    assert late == [True, True, True, False, False]
+    assert clock.sleeps[-1] == 0.0005  # step 6 waits for its own deadline again: 6 ms
+    assert (pacer.paced_steps, pacer.late_steps) == (6, 3)
+
+
+def test_factor_zero_never_sleeps_and_is_never_late() -> None:
+    clock = FakeClock()
+    pacer = _pacer(0.0, clock)
+    assert [pacer.wait() for _ in range(100)] == [False] * 100
+    assert clock.sleeps == [] and pacer.late_steps == 0
+
+
+def test_restart_puts_the_next_deadline_one_period_after_now() -> None:
+    clock = FakeClock()
+    pacer = _pacer(1.0, clock)
+    pacer.wait()
+    clock.now += 50 * MS  # paused for 50 ms
+    pacer.restart()
+    assert pacer.wait() is False and clock.now == 52 * MS and pacer.late_steps == 0
+
+
+def test_interrupted_sleep_does_not_count_a_step() -> None:
+    clock = FakeClock()
+    pacer = Pacer(1 * MS, 1.0, lambda seconds: True, clock)
+    assert pacer.wait() is None and pacer.paced_steps == 0
+
+
+def test_rate_window_reports_the_factor_and_late_steps_since_the_last_report() -> None:
+    from omnibase_sim.diagnostics import RateWindow
+    clock = FakeClock()
+    window = RateWindow(clock)
+    clock.now = 2_000 * MS
+    first = window.report(sim_ns=4_000 * MS, paced_steps=4000, late_steps=8, target=2.0, paused=False)
+    clock.now = 3_000 * MS
+    second = window.report(sim_ns=4_500 * MS, paced_steps=4500, late_steps=9, target=2.0, paused=False)
+    assert (first.real_time_factor, first.late_steps, first.late_share) == (2.0, 8, 0.002)
+    assert (second.real_time_factor, second.late_steps, second.paced_steps) == (0.5, 1, 500)
+    assert second.late_steps_total == 9 and '9 late in total' in second.summary()

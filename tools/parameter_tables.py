@@ -1,0 +1,67 @@
+"""Print the README's parameter tables from the nodes' own parameter declarations.
+
+    source env.sh && python tools/parameter_tables.py
+
+Each node declares its parameters once, in a table of ``ParameterSpec``; the README shows those
+tables, and ``tests/test_readme.py`` checks that it still does.
+"""
+from __future__ import annotations
+
+import importlib
+import math
+
+from omnibase_ros.parameters import ParameterSpec
+
+NODES = (
+    ('simulator', 'omnibase_sim.parameters', 'SIMULATOR_PARAMETERS'),
+    ('controller', 'omnibase_control.controller_parameters', 'CONTROLLER_PARAMETERS'),
+    ('scenario_player', 'omnibase_control.scenario_player', 'PLAYER_PARAMETERS'),
+    ('recorder', 'omnibase_bag.recorder_node', 'RECORDER_PARAMETERS'),
+)
+
+
+def _number(value: float | None) -> str:
+    if value is None:
+        return ''
+    if value in (math.inf, -math.inf):
+        return '∞' if value > 0 else '-∞'
+    return f'{value:g}'
+
+
+def _range(spec: ParameterSpec) -> str:
+    if spec.choices:
+        return ' \\| '.join(spec.choices)
+    if spec.minimum is None and spec.maximum is None:
+        return ''
+    low = ('(' if spec.exclusive_minimum else '[') + _number(spec.minimum if spec.minimum is not None else -math.inf)
+    return f'{low}, {_number(spec.maximum if spec.maximum is not None else math.inf)}]'
+
+
+def _default(value: object) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, float):
+        return _number(value)
+    if isinstance(value, (list, tuple)):
+        return '[' + ', '.join(_default(v) for v in value) + ']'
+    return f"'{value}'" if isinstance(value, str) else str(value)
+
+
+def table(specs: tuple[ParameterSpec, ...]) -> str:
+    """A markdown table of the parameters: name, type, default, range, run-time change, meaning."""
+    rows = ['| parameter | type | default | range | at run time | meaning |', '|---|---|---|---|---|---|']
+    for spec in specs:
+        kind = 'double[]' if spec.kind is list else {float: 'double', int: 'int', bool: 'bool', str: 'string'}[spec.kind]
+        rows.append(f'| `{spec.name}` | {kind} | `{_default(spec.default)}` | {_range(spec)} | '
+                    f'{"read-only" if spec.read_only else "yes"} | {spec.description.replace("|", "/")} |')
+    return '\n'.join(rows)
+
+
+def tables() -> dict[str, str]:
+    """The table of every node, by node name."""
+    return {node: table(getattr(importlib.import_module(module), name)) for node, module, name in NODES}
+
+
+if __name__ == '__main__':
+    for node, text in tables().items():
+        print(f'#### `{node}`\n\n{text}\n')
