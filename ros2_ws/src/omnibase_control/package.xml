@@ -10,6 +10,9 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>omnibase_model</exec_depend>
   <exec_depend>omnibase_msgs</exec_depend>
+  <exec_depend>omnibase_ros</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -1,0 +1,175 @@
+"""Controller node figures: latencies (median, p99) and CPU share at 200 Hz and 1 kHz.
+
+    source env.sh && python benchmarks/controller_benchmark.py [--samples 300] [--seconds 10]
+
+Latency, both through two DDS hops between processes on this machine:
+
+1. cmd_vel -> torque: the controller on its 200 Hz timer (wall clock), joint states at 200 Hz from
+   this process, acceleration limits off. Each sample publishes a Twist with a new vx and waits for
+   the first controller_state whose command carries it (the node publishes that state right after
+   the torque command of the same period). Expect about half a control period plus transport.
+2. joint state -> torque: the controller in lockstep; each sample publishes a JointState stamped t
+   and waits for the WheelTorqueCommand stamped t (round trip through DDS and the PID step).
+
+CPU: for each rate the controller runs on its timer while this process feeds joint states at the
+same rate and a Twist at 20 Hz; the node's user + system CPU time over the window (from /proc)
+divided by the window is its share of one core; the achieved rate counts the controller_state
+messages received. The step cost is WheelController.step alone, without ROS.
+
+The machine has 2 cores shared with other work: the figures vary with the load (printed).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import random
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import Twist, Vector3
+from omnibase_msgs.msg import ControllerState, WheelTorqueCommand
+from sensor_msgs.msg import JointState
+
+from omnibase_control.commands import VelocityCommand
+from omnibase_control.controller_parameters import CONTROLLER_PARAMETERS, command_limits, pid_gains
+from omnibase_control.wheel_controller import WheelController
+from omnibase_model import BaseParameters
+from omnibase_ros.conversions import time_from_ns, time_to_ns
+from omnibase_ros.processes import NodeProcess
+
+JOINTS = ['wheel_1_joint', 'wheel_2_joint', 'wheel_3_joint']
+TICKS_PER_SECOND = os.sysconf('SC_CLK_TCK')
+
+
+def spin_until(node, predicate, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not predicate():
+        rclpy.spin_once(node, timeout_sec=0.005)
+    return predicate()
+
+
+def percentiles(samples: list[float]) -> str:
+    ordered = sorted(samples)
+    p99 = ordered[min(len(ordered) - 1, round(0.99 * (len(ordered) - 1)))]
+    return f'median {1e3 * statistics.median(ordered):.2f} ms, p99 {1e3 * p99:.2f} ms (n = {len(ordered)})'
+
+
+def command_latency(node, samples: int) -> list[float]:
+    states: list[tuple[float, float]] = []
+    node.create_subscription(ControllerState, 'controller_state',
+                             lambda m: states.append((time.perf_counter(), m.command.linear.x)), 100)
+    cmd = node.create_publisher(Twist, 'cmd_vel', 10)
+    joints = node.create_publisher(JointState, 'joint_states', 10)
+    rest = JointState(name=JOINTS, position=[0.0] * 3, velocity=[0.0] * 3)
+    node.create_timer(0.005, lambda: joints.publish(rest))
+    with NodeProcess('omnibase_control', 'controller', params={
+            'cmd_vel_type': 'twist', 'max_linear_acceleration': '.inf', 'max_angular_acceleration': '.inf'}):
+        assert spin_until(node, lambda: node.count_subscribers('cmd_vel') > 0 and len(states) > 20, 30.0)
+        latencies = []
+        for i in range(samples):
+            vx = 0.1 + 0.0001 * (i % 2000)
+            seen = len(states)
+            sent = time.perf_counter()
+            cmd.publish(Twist(linear=Vector3(x=vx)))
+            if spin_until(node, lambda: any(abs(v - vx) < 1e-12 for _, v in states[seen:]), 2.0):
+                latencies.append(next(t for t, v in states[seen:] if abs(v - vx) < 1e-12) - sent)
+            spin_until(node, lambda: False, random.uniform(0.0, 0.005))  # decorrelate from the timer
+        return latencies
+
+
+def joint_state_latency(node, samples: int) -> list[float]:
+    answers: dict[int, float] = {}
+    node.create_subscription(WheelTorqueCommand, 'wheel_torque_cmd',
+                             lambda m: answers.__setitem__(time_to_ns(m.header.stamp), time.perf_counter()), 100)
+    joints = node.create_publisher(JointState, 'joint_states', 10)
+    with NodeProcess('omnibase_control', 'controller', params={'lockstep': True, 'cmd_vel_type': 'twist'}):
+        assert spin_until(node, lambda: node.count_subscribers('joint_states') > 0
+                          and node.count_publishers('wheel_torque_cmd') > 0, 30.0)
+        latencies = []
+        for k in range(samples + 20):
+            stamp = (k + 1) * 5_000_000
+            msg = JointState(name=JOINTS, position=[0.0] * 3, velocity=[0.1, -0.2, 0.1])
+            msg.header.stamp = time_from_ns(stamp)
+            sent = time.perf_counter()
+            joints.publish(msg)
+            if spin_until(node, lambda: stamp in answers, 2.0) and k >= 20:  # the first ones warm up
+                latencies.append(answers[stamp] - sent)
+        return latencies
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process (s), from /proc/<pid>/stat."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICKS_PER_SECOND
+
+
+def node_share(rate: float, seconds: float) -> tuple[float, float]:
+    """(CPU share of one core, achieved controller rate in Hz) at ``rate``."""
+    node = rclpy.create_node(f'controller_cpu_benchmark_{int(rate)}')
+    states = []
+    node.create_subscription(ControllerState, 'controller_state', states.append, 1000)
+    joints = node.create_publisher(JointState, 'joint_states', 10)
+    cmd = node.create_publisher(Twist, 'cmd_vel', 10)
+    state = JointState(name=JOINTS, position=[0.0] * 3, velocity=[0.1, -0.2, 0.1])
+    node.create_timer(1.0 / rate, lambda: joints.publish(state))
+    node.create_timer(0.05, lambda: cmd.publish(Twist(linear=Vector3(x=0.2), angular=Vector3(z=0.3))))
+    try:
+        with NodeProcess('omnibase_control', 'controller', params={'control_rate': rate, 'cmd_vel_type': 'twist'}) as proc:
+            deadline = time.monotonic() + 30.0
+            while len(states) < 50 and time.monotonic() < deadline:
+                rclpy.spin_once(node, timeout_sec=0.01)
+            spin_until(node, lambda: False, 1.0)  # warm up
+            cpu0, wall0, count0 = cpu_seconds(proc.process.pid), time.monotonic(), len(states)
+            spin_until(node, lambda: False, seconds)
+            cpu1, wall1, count1 = cpu_seconds(proc.process.pid), time.monotonic(), len(states)
+    finally:
+        node.destroy_node()
+    return (cpu1 - cpu0) / (wall1 - wall0), (count1 - count0) / (wall1 - wall0)
+
+
+def step_cost(steps: int = 5000) -> float:
+    """Mean wall time of one WheelController.submit + step with the default parameters (s)."""
+    values = {spec.name: spec.default for spec in CONTROLLER_PARAMETERS}
+    controller = WheelController(BaseParameters(), pid_gains(values), limits=command_limits(values),
+                                 torque_limit=values['max_wheel_torque'],
+                                 derivative_time_constant=values['derivative_time_constant'])
+    rates = np.array([0.1, -0.2, 0.1])
+    start = time.perf_counter()
+    for k in range(steps):
+        now = k * 5_000_000
+        controller.submit(VelocityCommand(now, 'base_link', (0.2, 0.0, 0.3)), now)
+        controller.step(rates, now, 0.0, 0.005)
+    return (time.perf_counter() - start) / steps
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--samples', type=int, default=300, help='latency samples of each kind')
+    parser.add_argument('--seconds', type=float, default=10.0, help='CPU window at each rate (s)')
+    args = parser.parse_args()
+    os.environ.setdefault('ROS_DOMAIN_ID', str(101 + os.getpid() % 100))
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.setdefault('ROS_LOG_DIR', str(Path(__file__).resolve().parents[1] / 'ros2_ws' / 'log' / 'benchmarks'))
+    print(f'one control step (WheelController, no ROS): {1e6 * step_cost():.0f} us')
+    rclpy.init()
+    try:
+        node = rclpy.create_node('controller_benchmark_command')
+        print(f'cmd_vel -> first torque command reflecting it (200 Hz timer): {percentiles(command_latency(node, args.samples))}')
+        node.destroy_node()
+        node = rclpy.create_node('controller_benchmark_lockstep')
+        print(f'joint state -> its torque command (lockstep):                 {percentiles(joint_state_latency(node, args.samples))}')
+        node.destroy_node()
+        for rate in (200.0, 1000.0):
+            share, achieved = node_share(rate, args.seconds)
+            print(f'controller node at {rate:6.0f} Hz: {100 * share:5.1f} % of one core, '
+                  f'{achieved:6.1f} controller_state/s received')
+    finally:
+        rclpy.try_shutdown()
+    print(f'load average: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores')
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,108 @@
+"""Every parameter of the controller node, declared once (config/controller.yaml mirrors it).
+
+Defaults of the physical parameters are those of :class:`omnibase_model.parameters.BaseParameters`;
+the reasoning behind the default gains and limits is in ``config/controller.yaml``.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from omnibase_model.parameters import BaseParameters
+from omnibase_model.pid import PidGains
+from omnibase_ros.parameters import ParameterSpec
+
+from .command_limits import CommandLimits
+
+__all__ = ['CONTROLLER_PARAMETERS', 'GAIN_NAMES', 'LIMIT_NAMES', 'PHYSICAL_NAMES', 'base_parameters', 'command_limits', 'pid_gains']
+
+_MODEL = BaseParameters()
+PHYSICAL_NAMES = ('wheel_radius', 'base_radius', 'base_mass', 'base_inertia', 'wheel_inertia', 'wheel_friction')
+LIMIT_NAMES = ('max_linear_velocity', 'max_angular_velocity', 'max_linear_acceleration',
+               'max_angular_acceleration', 'max_wheel_speed')
+GAIN_NAMES = ('kp', 'ki', 'kd')
+
+
+def _one_or_three(value: list[float]) -> str | None:
+    return None if len(value) in (1, 3) else f'needs 1 value (all wheels) or 3 (wheels 1, 2, 3), got {len(value)}'
+
+
+def _positive(name: str, default: Any, description: str, **extra: Any) -> ParameterSpec:
+    kind = list if isinstance(default, list) else float
+    return ParameterSpec(name, kind, default, description, minimum=0.0, exclusive_minimum=True, **extra)
+
+
+def _limit(name: str, default: float, description: str) -> ParameterSpec:
+    return _positive(name, default, description + '; .inf = no limit', maximum=math.inf)
+
+
+_PHYSICAL_DESCRIPTIONS = {
+    'wheel_radius': 'r, wheel radius (m)',
+    'base_radius': 'L, distance from the centre to each wheel (m)',
+    'base_mass': 'm_b, chassis mass (kg), for V',
+    'base_inertia': 'I_b, chassis yaw inertia (kg m^2), for V',
+    'wheel_inertia': 'J_r, wheel spin inertia (kg m^2), for V',
+}
+
+CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
+    ParameterSpec('lockstep', bool, False,
+                  'compute once per received joint_states message (LOCKSTEP protocol) instead of on a timer',
+                  read_only=True),
+    _positive('control_rate', 200.0, 'PID rate (Hz) on the node clock (sim time under use_sim_time); '
+              'lockstep: only the first step uses 1/control_rate', maximum=10000.0, read_only=True),
+    _positive('lockstep_timeout', 2.0, 'lockstep: wall time (s) to wait for a stamped cmd_vel or odom before '
+              'answering a joint state anyway (logged)', maximum=60.0),
+    ParameterSpec('cmd_vel_type', str, 'auto', 'message type of cmd_vel; auto follows the publishers and logs it',
+                  choices=('auto', 'twist', 'twist_stamped'), read_only=True),
+    ParameterSpec('command_frame', str, 'base_link',
+                  'frame of commands without a frame_id (Twist, or TwistStamped with an empty frame_id): '
+                  'base_link = chassis velocity eta* (REP 105), odom = fixed-frame velocity qdot*; '
+                  'a TwistStamped naming odom or base_link is taken in that frame',
+                  choices=('base_link', 'odom')),
+    ParameterSpec('frame_prefix', str, '', 'prefix of the frame ids and joint names (multi-robot)', read_only=True),
+    _positive('cmd_vel_timeout', 0.5, 'a command older than this (s) is replaced by zero and the base brakes; '
+              'stamped commands older than this on arrival are dropped', maximum=3600.0),
+    _positive('joint_state_timeout', 0.25, 'without joint_states for this long (s) the torque output stops '
+              '(one zero command); timer mode only', maximum=3600.0),
+    _positive('kp', [0.7, 0.7, 0.7], 'K_P per wheel (N m s/rad): 1 value or 3', check=_one_or_three),
+    _positive('ki', [8.75, 8.75, 8.75], 'K_I per wheel (N m/rad): 1 value or 3', check=_one_or_three),
+    _positive('kd', [0.002, 0.002, 0.002], 'K_D per wheel (N m s^2/rad, an added wheel inertia): 1 value or 3',
+              check=_one_or_three),
+    ParameterSpec('derivative_time_constant', float, 0.005,
+                  'first-order filter of the D term, on the measured wheel rates (s); 0 = unfiltered',
+                  minimum=0.0, maximum=1.0, read_only=True),
+    ParameterSpec('anti_windup', bool, True, 'hold the integral while a wheel torque saturates', read_only=True),
+    _limit('max_wheel_torque', 1.0, 'torque saturation of each wheel (N m)'),
+    _limit('max_linear_velocity', 1.0, 'planar speed limit of the command (m/s), direction kept'),
+    _limit('max_angular_velocity', 3.0, 'yaw-rate limit of the command (rad/s)'),
+    _limit('max_linear_acceleration', 2.0, 'planar acceleration limit of the command (m/s^2)'),
+    _limit('max_angular_acceleration', 8.0, 'yaw acceleration limit of the command (rad/s^2)'),
+    _limit('max_wheel_speed', 25.0, 'wheel-rate limit (rad/s): all three references scale together'),
+    _positive('reject_linear_velocity', 10.0, 'commands with a planar speed above this (m/s) are ignored (warning)',
+              maximum=math.inf),
+    _positive('reject_angular_velocity', 30.0, 'commands with a yaw rate above this (rad/s) are ignored (warning)',
+              maximum=math.inf),
+    *(_positive(name, getattr(_MODEL, name), text, read_only=True) for name, text in _PHYSICAL_DESCRIPTIONS.items()),
+    ParameterSpec('wheel_friction', float, _MODEL.wheel_friction, 'b, wheel axle viscous friction (N m s/rad)',
+                  minimum=0.0, read_only=True),
+)
+
+
+def _triple(values: list[float]) -> tuple[float, float, float]:
+    return (values[0],) * 3 if len(values) == 1 else (values[0], values[1], values[2])
+
+
+def pid_gains(values: Mapping[str, Any]) -> PidGains:
+    """PidGains from the kp, ki, kd parameter values (1 value broadcast to the 3 wheels)."""
+    return PidGains(*(_triple(values[name]) for name in GAIN_NAMES))
+
+
+def command_limits(values: Mapping[str, Any]) -> CommandLimits:
+    """CommandLimits from the limit parameter values."""
+    return CommandLimits(**{name: values[name] for name in LIMIT_NAMES})
+
+
+def base_parameters(values: Mapping[str, Any]) -> BaseParameters:
+    """BaseParameters from the physical parameter values."""
+    return BaseParameters.from_mapping({name: values[name] for name in PHYSICAL_NAMES})

@@ -1,0 +1,174 @@
+"""The scenario player: plays a scenario file (:mod:`omnibase_control.scenario`) as ``cmd_vel``.
+
+``ros2 run omnibase_control scenario_player --ros-args -p scenario:=square`` (a shipped name:
+square, strafe_spin, circle; or a path). It publishes TwistStamped (``stamped: true``, frame_id
+``odom`` or ``base_link`` per segment) or Twist (``stamped: false``, chassis-frame scenarios only),
+on the node clock (sim time under ``use_sim_time``):
+
+- ``lockstep: false``: on a timer at ``rate`` Hz, stamped with the node clock.
+- ``lockstep: true`` (LOCKSTEP protocol): on every ``/clock`` tick that reaches a control-period
+  time t (a multiple of 1/``rate``), the command valid at t stamped t. ``rate`` must then equal the
+  simulator's publish rate.
+
+Scenario time 0 is the first tick (``start_time: -1``) or the clock time ``start_time``; the latter
+makes lockstep runs independent of when the player saw its first tick. At the end it publishes a
+zero command and exits 0 (``exit_when_done``), or keeps publishing zero.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from ament_index_python.packages import get_package_share_directory
+from geometry_msgs.msg import Twist, TwistStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMessage
+
+from omnibase_ros.conversions import time_from_ns, time_to_ns
+from omnibase_ros.entry_point import run_node
+from omnibase_ros.parameters import ParameterSpec, declare_parameters
+
+from .commands import CHASSIS_FRAME
+from .scenario import load_scenario, resolve_scenario
+
+__all__ = ['PLAYER_PARAMETERS', 'ScenarioPlayer', 'main']
+
+_TICK_TOLERANCE_NS = 1000  # a /clock within 1 us of a control-period time is at that time
+_ZERO = (0.0, 0.0, 0.0)
+_WATCH_PERIOD = 0.05  # s, wall: new cmd_vel subscribers, the /clock publisher
+_FINAL_ACK_WAIT = 0.25  # s, wall
+
+PLAYER_PARAMETERS = (
+    ParameterSpec('scenario', str, '', 'scenario file (.yaml) or shipped name: square, strafe_spin, circle',
+                  read_only=True, check=lambda value: None if value else 'required: a file or a shipped name'),
+    ParameterSpec('rate', float, 50.0, 'command rate (Hz); in lockstep the simulator publish rate',
+                  minimum=0.0, exclusive_minimum=True, maximum=10000.0, read_only=True),
+    ParameterSpec('stamped', bool, True, 'publish TwistStamped (true) or Twist (false)', read_only=True),
+    ParameterSpec('lockstep', bool, False, 'publish on /clock ticks at control-period times, stamped with them',
+                  read_only=True),
+    ParameterSpec('start_time', float, -1.0, 'clock time (s) of scenario time 0; -1 = the first tick',
+                  minimum=-1.0, read_only=True,
+                  check=lambda value: None if value == -1.0 or value >= 0.0 else 'must be -1 or >= 0'),
+    ParameterSpec('exit_when_done', bool, True, 'exit (code 0) after the final zero command; false: keep '
+                  'publishing zero', read_only=True),
+    ParameterSpec('frame_prefix', str, '', 'prefix of the frame ids (multi-robot)', read_only=True),
+)
+
+
+class ScenarioPlayer(Node):
+    """Publishes the commands of one scenario (see the module docstring)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('scenario_player', **kwargs)
+        v = declare_parameters(self, PLAYER_PARAMETERS)
+        directory = Path(get_package_share_directory('omnibase_control')) / 'config' / 'scenarios'
+        self._scenario = load_scenario(resolve_scenario(v['scenario'], directory))
+        if self._scenario.uses_fixed_frame and not v['stamped']:
+            raise ValueError(f"scenario '{self._scenario.name}' has odom segments, which need TwistStamped "
+                             '(frame_id odom): set stamped:=true')
+        self._stamped = v['stamped']
+        self._prefix = v['frame_prefix']
+        self._exit_when_done = v['exit_when_done']
+        self._period_ns = round(1e9 / v['rate'])
+        self._start_ns: int | None = None if v['start_time'] < 0.0 else round(v['start_time'] * 1e9)
+        self._fixed_start = self._start_ns is not None
+        self._last_ns: int | None = None
+        self._last_period: int | None = None
+        self._done = False
+        self._last_msg: Twist | TwistStamped | None = None
+        self._publisher = self.create_publisher(TwistStamped if self._stamped else Twist, 'cmd_vel', 10)
+        if v['lockstep']:
+            qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+            self._clock_sub = self.create_subscription(ClockMessage, '/clock', self._on_clock, qos)
+        else:
+            self.create_timer(1.0 / v['rate'], self._on_timer)
+        self._lockstep = v['lockstep']
+        self._clock_found = not self._lockstep
+        self._subscribers = 0
+        # also the tick that lets SIGINT through while the clock is silent (a paused simulator)
+        self.create_timer(_WATCH_PERIOD, self._watch_peers, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(
+            f"playing scenario '{self._scenario.name}' ({self._scenario.duration:g} s, "
+            f"{len(self._scenario.segments)} segments) as {'TwistStamped' if self._stamped else 'Twist'} "
+            f"at {v['rate']:g} Hz{', lockstep' if v['lockstep'] else ''}")
+
+    def _watch_peers(self) -> None:
+        """Re-send the last command to every new cmd_vel subscriber; lockstep: say when /clock is found.
+
+        A command published before the controller subscribed is lost (volatile QoS), and in
+        lockstep the controller would wait for it: a new subscriber gets the last command again
+        (the same stamp, so the same command), or, before the first tick, the command of
+        ``start_time``. The log line 'lockstep: /clock publisher found' tells an orchestrator
+        that no tick will be missed from then on.
+        """
+        if not self._clock_found and self._clock_sub.get_publisher_count():
+            self._clock_found = True
+            self.get_logger().info('lockstep: /clock publisher found')
+        subscribers = self._publisher.get_subscription_count()
+        if subscribers > self._subscribers:
+            if self._last_msg is not None:
+                self._publisher.publish(self._last_msg)
+            elif self._lockstep and self._fixed_start:
+                segment = self._scenario.segment_at(0.0)
+                self._publish(self._start_ns, segment.frame, segment.velocity)
+        self._subscribers = subscribers
+
+    def _on_timer(self) -> None:
+        self._play(self.get_clock().now().nanoseconds)
+
+    def _on_clock(self, msg: ClockMessage) -> None:
+        t = time_to_ns(msg.clock)
+        if self._last_ns is not None and t < self._last_ns:
+            self.get_logger().info(f'clock went back to {t * 1e-9:.3f} s: scenario restarts')
+            self._last_period = None
+            self._start_ns = self._start_ns if self._fixed_start else None
+            self._done = False
+        period = (t + _TICK_TOLERANCE_NS) // self._period_ns
+        at_period_time = t - period * self._period_ns <= _TICK_TOLERANCE_NS
+        if at_period_time and (self._last_period is None or period > self._last_period):
+            self._last_period = period
+            self._play(t)
+
+    def _play(self, t: int) -> None:
+        """Publish the command valid at clock time ``t`` (ns), stamped ``t``."""
+        self._last_ns = t
+        if self._start_ns is None:
+            self._start_ns = t
+        segment = self._scenario.segment_at((t - self._start_ns) * 1e-9)
+        if segment is not None:
+            self._publish(t, segment.frame, segment.velocity)
+            return
+        self._publish(t, CHASSIS_FRAME, _ZERO)
+        if t >= self._start_ns and not self._done:
+            self._done = True
+            self.get_logger().info(f"scenario '{self._scenario.name}' done at clock time {t * 1e-9:.3f} s")
+            if self._exit_when_done:
+                # Time for the last command to arrive, well inside a lockstep timeout: in lockstep
+                # the controller waits for the next stamped command until this publisher is gone.
+                self._publisher.wait_for_all_acked(Duration(seconds=_FINAL_ACK_WAIT))
+                rclpy.try_shutdown(context=self.context)
+
+    def _publish(self, t: int, frame: str, velocity: tuple[float, float, float]) -> None:
+        twist = Twist()
+        twist.linear.x, twist.linear.y, twist.angular.z = velocity
+        msg = twist
+        if self._stamped:
+            msg = TwistStamped(twist=twist)
+            msg.header.stamp = time_from_ns(t)
+            msg.header.frame_id = self._prefix + frame
+        self._publisher.publish(msg)
+        self._last_msg = msg
+
+    def on_shutdown(self) -> None:
+        """Stop the base on Ctrl-C: one zero command."""
+        if not self._done:
+            self._publish(self.get_clock().now().nanoseconds, CHASSIS_FRAME, _ZERO)
+
+
+def main(args: list[str] | None = None) -> int:
+    """``ros2 run omnibase_control scenario_player``."""
+    return run_node(ScenarioPlayer, args)

@@ -1,0 +1,65 @@
+"""Input messages: wheel rates by joint name, the planar part of a twist, the cmd_vel type choice."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+sensor_msgs = pytest.importorskip('sensor_msgs.msg')
+from geometry_msgs.msg import Twist, Vector3  # noqa: E402
+
+from omnibase_control.inputs import TWIST, TWIST_STAMPED, JointStateReader, choose_cmd_vel_type, planar_twist  # noqa: E402
+from omnibase_control.throttle import Throttle  # noqa: E402
+
+NAMES = ['r1_wheel_1_joint', 'r1_wheel_2_joint', 'r1_wheel_3_joint']
+
+
+def joint_state(names, velocity):
+    return sensor_msgs.JointState(name=names, position=[0.0] * len(names), velocity=velocity)
+
+
+def test_wheel_rates_follow_the_names_not_the_order() -> None:
+    reader = JointStateReader(NAMES)
+    msg = joint_state(['caster', NAMES[2], NAMES[0], NAMES[1]], [9.0, 3.0, 1.0, 2.0])
+    assert reader.wheel_rates(msg).tolist() == [1.0, 2.0, 3.0]
+    assert reader.wheel_rates(joint_state(NAMES, [4.0, 5.0, 6.0])).tolist() == [4.0, 5.0, 6.0]
+
+
+@pytest.mark.parametrize('names, velocity, words', [
+    (NAMES[:2], [1.0, 2.0], 'lacks r1_wheel_3_joint'),
+    (NAMES, [1.0, 2.0], '2 velocities for 3 joints'),
+    (NAMES, [1.0, math.nan, 2.0], 'NaN or Inf'),
+], ids=['missing-joint', 'short-velocity', 'nan'])
+def test_unusable_joint_states_are_named(names, velocity, words) -> None:
+    with pytest.raises(ValueError, match=words):
+        JointStateReader(NAMES).wheel_rates(joint_state(names, velocity))
+
+
+def test_planar_twist_takes_x_y_and_yaw() -> None:
+    twist = Twist(linear=Vector3(x=0.1, y=0.2, z=5.0), angular=Vector3(x=6.0, y=7.0, z=0.3))
+    assert planar_twist(twist) == (0.1, 0.2, 0.3)
+
+
+@pytest.mark.parametrize('current, publishers, chosen', [
+    (None, [], None),
+    (None, [TWIST], TWIST),
+    (TWIST, [TWIST_STAMPED], TWIST_STAMPED),
+    (TWIST, [TWIST, TWIST_STAMPED], TWIST),
+    (None, [TWIST, TWIST_STAMPED], TWIST_STAMPED),
+    (TWIST_STAMPED, [], TWIST_STAMPED),
+    (None, ['std_msgs/msg/String'], None),
+], ids=['nobody', 'twist', 'switch', 'both-keep', 'both-first', 'left', 'other-type'])
+def test_cmd_vel_type_follows_the_publishers(current, publishers, chosen) -> None:
+    assert choose_cmd_vel_type(current, publishers) == chosen
+
+
+def test_throttle_lets_one_message_per_key_and_period_through(monkeypatch) -> None:
+    emitted, now = [], [100.0]
+    monkeypatch.setattr('omnibase_control.throttle.time.monotonic', lambda: now[0])
+    warn = Throttle(emitted.append, 2.0)
+    assert warn('a', 'first') and not warn('a', 'again') and warn('b', 'other key')
+    now[0] += 1.999
+    assert not warn('a', 'still too soon')
+    now[0] += 0.001
+    assert warn('a', 'after the period')
+    assert emitted == ['first', 'other key', 'after the period']
