@@ -49,3 +49,6 @@ def test_namespace_reaches_every_node() -> None:
     nodes = _nodes({'namespace': 'robot1', 'record': 'true'})
     # launch_ros keeps the unexpanded namespace privately until the node is executed.
     assert [n._Node__node_namespace for n in nodes] == ['robot1'] * 3
+    # each namespaced base keeps its own clock
+    assert all([(src[0].text, dst[0].text) for src, dst in n._Node__remappings] == [('/clock', 'clock')]
+               for n in nodes)

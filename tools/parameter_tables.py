@@ -1,14 +1,15 @@
-"""Print the README's parameter tables from the nodes' own parameter declarations.
+"""Write the README's parameter tables from the nodes' own parameter declarations.
 
     source env.sh && python tools/parameter_tables.py
 
 Each node declares its parameters once, in a table of ``ParameterSpec``; the README shows those
-tables, and ``tests/test_readme.py`` checks that it still does.
+tables between two markers, and ``tests/test_readme.py`` checks that it still does.
 """
 from __future__ import annotations
 
 import importlib
 import math
+from pathlib import Path
 
 from omnibase_ros.parameters import ParameterSpec
 
@@ -57,11 +58,22 @@ def table(specs: tuple[ParameterSpec, ...]) -> str:
     return '\n'.join(rows)
 
 
-def tables() -> dict[str, str]:
-    """The table of every node, by node name."""
-    return {node: table(getattr(importlib.import_module(module), name)) for node, module, name in NODES}
+README = Path(__file__).resolve().parents[1] / 'README.md'
+BEGIN, END = '<!-- parameter tables: begin -->', '<!-- parameter tables: end -->'
+
+
+def readme_section() -> str:
+    """The tables of every node, with a heading each, as the README shows them."""
+    return '\n\n'.join(f'#### `{node}`\n\n{table(getattr(importlib.import_module(module), name))}'
+                       for node, module, name in NODES)
+
+
+def current_section(text: str) -> str:
+    """What the README holds between the markers now."""
+    return text[text.index(BEGIN) + len(BEGIN):text.index(END)].strip()
 
 
 if __name__ == '__main__':
-    for node, text in tables().items():
-        print(f'#### `{node}`\n\n{text}\n')
+    text = README.read_text()
+    README.write_text(text[:text.index(BEGIN) + len(BEGIN)] + '\n' + readme_section() + '\n'
+                      + text[text.index(END):])

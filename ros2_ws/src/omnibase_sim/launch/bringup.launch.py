@@ -7,7 +7,8 @@
 ``params_file`` (optional) is applied after each package's own ``config/*.yaml`` and may set
 parameters of any of the nodes by name (``simulator``, ``controller``, ``recorder``) or with
 ``/**``.  With a namespace, frames and joint names are prefixed ``<namespace>/`` so that two bases
-share one tf tree without clashing.
+share one tf tree without clashing, and ``/clock`` becomes ``<namespace>/clock``: each simulated
+base keeps its own time, and two of them in one domain do not fight over ``/clock``.
 """
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
@@ -22,8 +23,10 @@ def _nodes(context, *args, **kwargs):
     use_sim_time = LaunchConfiguration('use_sim_time').perform(context).lower() == 'true'
     extra = LaunchConfiguration('params_file').perform(context)
     common = {'use_sim_time': use_sim_time}
+    remappings = []
     if namespace:
         common['frame_prefix'] = namespace + '/'
+        remappings = [('/clock', 'clock')]
 
     def params(package: str, name: str) -> list:
         files = [FindPackageShare(package).perform(context) + f'/config/{name}.yaml']
@@ -33,12 +36,12 @@ def _nodes(context, *args, **kwargs):
     simulator_params[-1] = {**common, 'use_sim_time': False}  # the simulator owns /clock
     return [
         Node(package='omnibase_sim', executable='simulator', name='simulator', namespace=namespace,
-             parameters=simulator_params, output='screen'),
+             parameters=simulator_params, remappings=remappings, output='screen'),
         Node(package='omnibase_control', executable='controller', name='controller', namespace=namespace,
-             parameters=params('omnibase_control', 'controller'), output='screen'),
+             parameters=params('omnibase_control', 'controller'), remappings=remappings, output='screen'),
         Node(package='omnibase_bag', executable='recorder', name='recorder', namespace=namespace,
              parameters=params('omnibase_bag', 'recorder') + [{'output': LaunchConfiguration('bag')}],
-             output='screen', condition=IfCondition(LaunchConfiguration('record'))),
+             remappings=remappings, output='screen', condition=IfCondition(LaunchConfiguration('record'))),
     ]
 
 

@@ -1,8 +1,9 @@
 """``ros2 run omnibase_sim demo``: the main job, headless, in one command.
 
 Starts the simulator, the controller, the scenario player and the recorder in lockstep (so the
-run is repeatable and goes as fast as the machine allows), waits for the scenario to end, stops
-every node cleanly, analyses the bag, and prints a short summary.  Everything lands in one run
+run is repeatable bit for bit and goes as fast as the machine allows), waits for the scenario to
+end, stops every node cleanly, analyses the bag, and prints a short summary.  With
+``--real-time`` the nodes run free instead, the simulator paced at real time, as with a teleop.  Everything lands in one run
 folder: the bag, the figures, ``metrics.json`` and the nodes' logs.
 """
 from __future__ import annotations
@@ -24,7 +25,7 @@ from std_srvs.srv import Trigger
 
 from omnibase_ros.processes import NodeProcess
 
-CONTROL_RATE = 200  # Hz: the controller's period, and the simulator's publish period in lockstep
+CONTROL_RATE = 200  # Hz: the controller's rate, and the simulator's publish rate in lockstep
 # Topics that must have both the controller and the recorder (or only the recorder) subscribed
 # before the simulator is resumed, so that the bag starts at t = 0.
 WATCHED_TOPICS = {'joint_states': 2, 'odom': 2, 'energy': 1, 'rolling_forces': 1, 'cmd_vel': 2,
@@ -38,7 +39,7 @@ def parse_arguments(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument('--output', type=Path, default=None,
                         help='run folder (default: runs/<date>-<scenario> in the working directory)')
     parser.add_argument('--real-time', action='store_true',
-                        help='pace the simulation at real time instead of as fast as possible')
+                        help='run the nodes free, the simulator paced at real time, instead of in lockstep')
     parser.add_argument('--timeout', type=float, default=300.0, help='wall seconds before giving up')
     return parser.parse_args(argv)
 
@@ -74,14 +75,15 @@ def start_nodes(stack: ExitStack, args: argparse.Namespace, folder: Path) -> dic
     """Recorder, controller and player first; the simulator starts paused."""
     logs = folder / 'logs'
     sim_time = {'use_sim_time': True}
+    lockstep = {'lockstep': not args.real_time}
     specs: dict[str, tuple[str, str, dict[str, Any]]] = {
         'recorder': ('omnibase_bag', 'recorder', {**sim_time, 'output': str(folder / 'bag')}),
-        'controller': ('omnibase_control', 'controller', {**sim_time, 'lockstep': True,
+        'controller': ('omnibase_control', 'controller', {**sim_time, **lockstep,
                                                           'control_rate': float(CONTROL_RATE)}),
         'scenario_player': ('omnibase_control', 'scenario_player', {
-            **sim_time, 'lockstep': True, 'rate': float(CONTROL_RATE), 'scenario': args.scenario}),
+            **sim_time, **lockstep, 'rate': float(CONTROL_RATE), 'scenario': args.scenario}),
         'simulator': ('omnibase_sim', 'simulator', {
-            'lockstep': True, 'publish_rate': CONTROL_RATE, 'start_paused': True,
+            **lockstep, 'publish_rate': CONTROL_RATE, 'start_paused': True,
             'real_time_factor': 1.0 if args.real_time else 0.0}),
     }
     return {name: stack.enter_context(NodeProcess(package, exe, params=params, log_path=logs / f'{name}.log'))

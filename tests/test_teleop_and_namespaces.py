@@ -1,0 +1,104 @@
+"""What a new user does first: drive the base with teleop_twist_keyboard, and run two bases.
+
+teleop_twist_keyboard (Jazzy) publishes on relative ``cmd_vel``: geometry_msgs/Twist, or with
+``stamped:=true`` a TwistStamped stamped with its own (wall) clock and ``frame_id`` '' by
+default; its holonomic keys (with Shift) set linear.y = +-speed (speed 0.5 m/s by default).
+The publishers here send exactly that, at a key-repeat rate, to a simulator and a controller run
+as a user starts them (real time, controller on sim time); the base must move as commanded.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from ros_harness import Collector, NodeProcess, spin_until
+
+geometry_msgs = pytest.importorskip('geometry_msgs.msg')
+nav_msgs = pytest.importorskip('nav_msgs.msg')
+
+TELEOP_SPEED = 0.5  # m/s, teleop_twist_keyboard's default `speed`
+KEY_REPEAT_PERIOD = 0.05  # s, a held key
+DRIVE_SECONDS = 4.0
+TOLERANCE = 0.1  # m/s on the mean of the last second: real-time pacing on a shared machine jitters
+
+
+def teleop_message(stamped: bool, node, vx: float = 0.0, vy: float = 0.0, wz: float = 0.0):
+    """The message teleop_twist_keyboard publishes for a key (its publish loop, Jazzy)."""
+    if stamped:
+        msg = geometry_msgs.TwistStamped()
+        msg.header.stamp = node.get_clock().now().to_msg()
+        msg.header.frame_id = ''
+        twist = msg.twist
+    else:
+        msg = twist = geometry_msgs.Twist()
+    twist.linear.x, twist.linear.y, twist.angular.z = vx, vy, wz
+    return msg
+
+
+def drive(node, publishers, commands, odoms, seconds: float) -> None:
+    """Hold the keys: publish each base's command at the key-repeat rate for ``seconds``."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        for publisher, (stamped, command) in zip(publishers, commands):
+            publisher.publish(teleop_message(stamped, node, *command))
+        spin_until(node, lambda: False, KEY_REPEAT_PERIOD)
+
+
+def settled_twist(odom: Collector, seconds: float = 1.0) -> np.ndarray:
+    """Mean (vx, vy, wz) in base_link over the last ``seconds`` of sim time."""
+    msgs = odom.messages
+    t_end = msgs[-1].header.stamp.sec + msgs[-1].header.stamp.nanosec * 1e-9
+    tail = [m.twist.twist for m in msgs
+            if t_end - (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9) <= seconds]
+    return np.mean([[t.linear.x, t.linear.y, t.angular.z] for t in tail], axis=0)
+
+
+def start_base(namespace: str | None = None) -> tuple[NodeProcess, NodeProcess]:
+    """A simulator and a controller; in a namespace each base also keeps its own clock."""
+    prefix = {'frame_prefix': namespace.strip('/') + '/'} if namespace else {}
+    clock = {'/clock': f'{namespace}/clock'} if namespace else {}
+    simulator = NodeProcess('omnibase_sim', 'simulator', params=prefix, namespace=namespace, remaps=clock)
+    controller = NodeProcess('omnibase_control', 'controller', params={'use_sim_time': True, **prefix},
+                             namespace=namespace, remaps=clock)
+    return simulator, controller
+
+
+@pytest.mark.parametrize('stamped', [False, True], ids=['Twist', 'TwistStamped'])
+def test_teleop_twist_keyboard_messages_drive_the_base(test_node, stamped: bool) -> None:
+    message_type = geometry_msgs.TwistStamped if stamped else geometry_msgs.Twist
+    publisher = test_node.create_publisher(message_type, 'cmd_vel', 10)
+    odom = Collector()
+    test_node.create_subscription(nav_msgs.Odometry, 'odom', odom, 10)
+    simulator, controller = start_base()
+    with simulator, controller:
+        assert spin_until(test_node, lambda: len(odom) > 0 and test_node.count_subscribers('cmd_vel') >= 1, 30.0)
+        # Shift+J: strafe left at the default speed (holonomic binding (0, 1, 0, 0) x speed).
+        drive(test_node, [publisher], [(stamped, (0.0, TELEOP_SPEED, 0.0))], [odom], DRIVE_SECONDS)
+        vx, vy, wz = settled_twist(odom)
+        assert abs(vy - TELEOP_SPEED) < TOLERANCE and abs(vx) < TOLERANCE and abs(wz) < 2 * TOLERANCE
+        kind = 'TwistStamped' if stamped else 'Twist'
+        assert f'geometry_msgs/msg/{kind}' in controller.output()
+
+
+def test_two_namespaced_bases_run_side_by_side_without_crosstalk(test_node) -> None:
+    commands = {'/robot1': (0.0, 0.4, 0.0), '/robot2': (-0.3, 0.0, 0.5)}
+    publishers, odoms = [], {}
+    for namespace in commands:
+        publishers.append(test_node.create_publisher(geometry_msgs.Twist, f'{namespace}/cmd_vel', 10))
+        odoms[namespace] = Collector()
+        test_node.create_subscription(nav_msgs.Odometry, f'{namespace}/odom', odoms[namespace], 10)
+    bases = [process for namespace in commands for process in start_base(namespace)]
+    try:
+        assert spin_until(test_node, lambda: all(len(o) > 0 for o in odoms.values()) and all(
+            test_node.count_subscribers(f'{ns}/cmd_vel') >= 1 for ns in commands), 40.0)
+        drive(test_node, publishers, [(False, c) for c in commands.values()], list(odoms.values()), DRIVE_SECONDS)
+        for namespace, command in commands.items():
+            np.testing.assert_allclose(settled_twist(odoms[namespace]), command, atol=2 * TOLERANCE)
+            last = odoms[namespace].messages[-1]
+            assert (last.header.frame_id, last.child_frame_id) == (f'{namespace[1:]}/odom', f'{namespace[1:]}/base_link')
+        assert test_node.count_publishers('/clock') == 0 and test_node.count_subscribers('/cmd_vel') == 0
+    finally:
+        for process in bases:
+            process.stop()
