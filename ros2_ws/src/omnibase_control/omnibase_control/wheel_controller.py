@@ -34,17 +34,6 @@ Array = NDArray[np.float64]
 __all__ = ['CommandStatus', 'ControlStep', 'WheelController']
 
 
-class _AdjustablePid(WheelVelocityPid):
-    """``WheelVelocityPid`` whose torque limit may change at run time.
-
-    The model class fixes its limit at construction and keeps its state private; until it offers
-    ``set_torque_limit`` itself, this subclass replaces the limit, validated by the model class.
-    """
-
-    def set_torque_limit(self, torque_limit: float) -> None:
-        self._limit = WheelVelocityPid(self.gains, torque_limit=torque_limit).torque_limit
-
-
 class CommandStatus(enum.Enum):
     """Where the reference of a step came from."""
 
@@ -113,7 +102,7 @@ class WheelController:
         self.command_timeout = command_timeout
         self.reject_linear_velocity = reject_linear_velocity
         self.reject_angular_velocity = reject_angular_velocity
-        self._pid = _AdjustablePid(gains, torque_limit=torque_limit, anti_windup=anti_windup,
+        self._pid = WheelVelocityPid(gains, torque_limit=torque_limit, anti_windup=anti_windup,
                                      derivative_time_constant=derivative_time_constant)
         self._mass = mass_matrix(params)
         self._buffer = CommandBuffer()

@@ -164,8 +164,7 @@ class WheelVelocityPid:
     ) -> None:
         if not isinstance(gains, PidGains):
             raise ParameterError('gains', gains, 'must be a PidGains')
-        limit_value = torque_limit.tolist() if isinstance(torque_limit, np.ndarray) else torque_limit
-        self._limit = np.array(_positive_triple('torque_limit', limit_value, allow_inf=True))
+        self.set_torque_limit(torque_limit)
         tf = derivative_time_constant
         if isinstance(tf, bool) or not isinstance(tf, numbers.Real) or not (math.isfinite(tf) and tf >= 0.0):
             raise ParameterError('derivative_time_constant', tf, 'must be a finite number >= 0 (s)')
@@ -190,6 +189,11 @@ class WheelVelocityPid:
     def integral(self) -> Array:
         """theta~, the integral of the velocity error (rad), shape (3,)."""
         return self._integral.copy()
+
+    def set_torque_limit(self, torque_limit: float | ArrayLike) -> None:
+        """Change the torque limit per wheel (N m, scalar or 3 values, > 0, inf for none)."""
+        limit_value = torque_limit.tolist() if isinstance(torque_limit, np.ndarray) else torque_limit
+        self._limit = np.array(_positive_triple('torque_limit', limit_value, allow_inf=True))
 
     def reset(self) -> None:
         """Forget the integral, the derivative filter and the previous measurement."""
