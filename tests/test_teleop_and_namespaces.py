@@ -55,12 +55,14 @@ def settled_twist(odom: Collector, seconds: float = 1.0) -> np.ndarray:
     return np.mean([[t.linear.x, t.linear.y, t.angular.z] for t in tail], axis=0)
 
 
-def start_base(namespace: str | None = None) -> tuple[NodeProcess, NodeProcess]:
+def start_base(namespace: str | None = None, lockstep: bool = False) -> tuple[NodeProcess, NodeProcess]:
     """A simulator and a controller; in a namespace each base also keeps its own clock."""
     prefix = {'frame_prefix': namespace.strip('/') + '/'} if namespace else {}
     clock = {'/clock': f'{namespace}/clock'} if namespace else {}
-    simulator = NodeProcess('omnibase_sim', 'simulator', params=prefix, namespace=namespace, remaps=clock)
-    controller = NodeProcess('omnibase_control', 'controller', params={'use_sim_time': True, **prefix},
+    mode = {'lockstep': True} if lockstep else {}
+    simulator = NodeProcess('omnibase_sim', 'simulator', namespace=namespace, remaps=clock, params={
+        **prefix, **mode, **({'start_paused': True, 'publish_rate': 200, 'real_time_factor': 0.0} if lockstep else {})})
+    controller = NodeProcess('omnibase_control', 'controller', params={'use_sim_time': True, **prefix, **mode},
                              namespace=namespace, remaps=clock)
     return simulator, controller
 
@@ -83,17 +85,25 @@ def test_teleop_twist_keyboard_messages_drive_the_base(test_node, stamped: bool)
 
 
 def test_two_namespaced_bases_run_side_by_side_without_crosstalk(test_node) -> None:
+    """Two bases in /robot1 and /robot2, in lockstep so that machine load cannot blur the check."""
+    from std_srvs.srv import Trigger
     commands = {'/robot1': (0.0, 0.4, 0.0), '/robot2': (-0.3, 0.0, 0.5)}
-    publishers, odoms = [], {}
+    publishers, odoms, resumes = [], {}, []
     for namespace in commands:
         publishers.append(test_node.create_publisher(geometry_msgs.Twist, f'{namespace}/cmd_vel', 10))
         odoms[namespace] = Collector()
         test_node.create_subscription(nav_msgs.Odometry, f'{namespace}/odom', odoms[namespace], 10)
-    bases = [process for namespace in commands for process in start_base(namespace)]
+        resumes.append(test_node.create_client(Trigger, f'{namespace}/resume'))
+    bases = [process for namespace in commands for process in start_base(namespace, lockstep=True)]
     try:
-        assert spin_until(test_node, lambda: all(len(o) > 0 for o in odoms.values()) and all(
+        assert spin_until(test_node, lambda: all(c.service_is_ready() for c in resumes) and all(
             test_node.count_subscribers(f'{ns}/cmd_vel') >= 1 for ns in commands), 40.0)
-        drive(test_node, publishers, [(False, c) for c in commands.values()], list(odoms.values()), DRIVE_SECONDS)
+        drive(test_node, publishers, [(False, c) for c in commands.values()], list(odoms.values()), 0.5)
+        futures = [c.call_async(Trigger.Request()) for c in resumes]
+        assert spin_until(test_node, lambda: all(f.done() for f in futures), 10.0)
+        sim_seconds = lambda o: o.messages[-1].header.stamp.sec if len(o) else 0  # noqa: E731
+        while not all(sim_seconds(o) >= DRIVE_SECONDS for o in odoms.values()):
+            drive(test_node, publishers, [(False, c) for c in commands.values()], list(odoms.values()), 0.2)
         for namespace, command in commands.items():
             np.testing.assert_allclose(settled_twist(odoms[namespace]), command, atol=2 * TOLERANCE)
             last = odoms[namespace].messages[-1]

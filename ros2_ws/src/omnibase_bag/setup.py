@@ -25,6 +25,7 @@ setup(
             'recorder = omnibase_bag.recorder_node:main',
             'replay = omnibase_bag.replay:main',
             'analyze = omnibase_bag.analyze:main',
+            'repair = omnibase_bag.repair:main',
         ],
     },
 )

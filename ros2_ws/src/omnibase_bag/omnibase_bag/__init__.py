@@ -1,0 +1,17 @@
+"""Recording, replay and analysis of omnibase runs in rosbag2's MCAP format.
+
+Executables (``ros2 run omnibase_bag ...``)
+    ``recorder`` (:mod:`.recorder_node`), ``replay`` (:mod:`.replay`), ``analyze`` (:mod:`.analyze`),
+    ``repair`` (:mod:`.repair`); ``python -m omnibase_bag.regenerate`` (:mod:`.regenerate`) records
+    scripted closed loops (the CI bags of ``tests/data``).
+
+ROS-free modules
+    :mod:`.definitions` (schema text as rosbag2 builds it), :mod:`.qos` (offered QoS profiles),
+    :mod:`.metadata` (``metadata.yaml`` and the ``rosbag2`` record), :mod:`.writer` (the bag
+    writer), :mod:`.reader` (checked reading, salvage), :mod:`.series`, :mod:`.metrics`,
+    :mod:`.figures`, :mod:`.offline` (replay through the model and the control law),
+    :mod:`.run_parameters`, :mod:`.errors`.
+
+ROS plumbing
+    :mod:`.background` (writer thread), :mod:`.ros_qos`, :mod:`.message_types`, :mod:`.scheduling`.
+"""

@@ -1,0 +1,76 @@
+"""``ros2 run omnibase_bag analyze BAG [-o DIR]``: figures (PNG) and metrics (JSON) of a run.
+
+Figures: path in the plane, commanded against measured velocity, wheel torques, H with the
+supplied energy, V, rolling forces.  Metrics (``metrics.json``): velocity tracking RMS, energy
+balance residual, largest increase of V, message counts and gaps per topic, and the contract
+topics the bag lacks (their figures and metrics are skipped, and the command says so).
+A file that is not a readable ROS 2 bag ends the command with one line and exit status 1.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from .errors import BagError
+from .figures import write_figures
+from .metrics import energy_balance, lyapunov_increase, topic_timing, velocity_tracking
+from .reader import BagReader
+from .series import RunSeries, read_series
+
+__all__ = ['analyze', 'main', 'run_metrics']
+
+
+def run_metrics(run: RunSeries, log_times: dict[str, list[int]]) -> dict[str, Any]:
+    """The metrics of one run, each None when its series are missing."""
+    odom, cmd, energy, state = (run.get(name) for name in ('odom', 'cmd_vel', 'energy', 'controller_state'))
+    return {
+        'velocity_tracking': velocity_tracking(odom, cmd) if odom and cmd else None,
+        'energy_balance': energy_balance(energy) if energy else None,
+        'lyapunov': lyapunov_increase(state, cmd) if state else None,
+        'topics': topic_timing(log_times),
+        'missing_topics': list(run.missing),
+    }
+
+
+def analyze(bag_path: str | Path, output: str | Path, namespace: str | None = None) -> dict[str, Any]:
+    """Write the figures and ``metrics.json`` of a bag into ``output``; return the metrics."""
+    bag = BagReader(bag_path)
+    run = read_series(bag, namespace)
+    log_times: dict[str, list[int]] = {name: [] for name in bag.topics}
+    for message in bag.messages():
+        log_times[message.topic].append(message.log_time)
+    output = Path(output)
+    try:
+        output.mkdir(parents=True, exist_ok=True)
+        metrics = run_metrics(run, log_times)
+        metrics['bag'] = str(bag.path)
+        metrics['figures'] = write_figures(run, output)
+        (output / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n')
+    except OSError as error:
+        raise BagError(f'{output}: cannot write the analysis: {error.strerror or error}') from None
+    return metrics
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run omnibase_bag analyze``."""
+    parser = argparse.ArgumentParser(prog='analyze', description=__doc__.splitlines()[0])
+    parser.add_argument('bag', help='bag directory or .mcap file')
+    parser.add_argument('-o', '--output', help='directory for the PNG files and metrics.json '
+                        '(default: <bag name>_analysis in the working directory)')
+    parser.add_argument('--namespace', help='namespace of the robot to analyse when the bag has several')
+    args = parser.parse_args(argv)
+    output = args.output or f'{Path(args.bag).resolve().name}_analysis'
+    try:
+        metrics = analyze(args.bag, output, args.namespace)
+    except BagError as error:
+        print(f'analyze: {error}', file=sys.stderr)
+        return 1
+    if metrics['missing_topics']:
+        print(f"analyze: the bag has no {', '.join(metrics['missing_topics'])}; their figures and metrics "
+              'are skipped', file=sys.stderr)
+    print(f'analyze: wrote {output}/metrics.json and '
+          f"{sum(str(v).endswith('.png') for v in metrics['figures'].values())} figures")
+    return 0

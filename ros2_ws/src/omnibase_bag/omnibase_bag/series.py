@@ -1,0 +1,166 @@
+"""Time series of an omnibase run, read from a bag: the arrays the analysis plots and measures.
+
+Topics are found by their contract name (last name component) and type, so a bag recorded
+under a namespace is read the same way; ``namespace`` picks one robot when there are several.
+Times are header stamps in seconds (log times for unstamped ``cmd_vel``).  A stamped ``cmd_vel``
+whose frame is the fixed frame (``odom``, after any prefix) is a fixed-frame velocity qdot*; the
+others are chassis-frame velocities eta*.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from omnibase_ros.conversions import quaternion_to_yaw, time_to_ns
+
+from .errors import BagError
+from .message_types import decode
+from .reader import BagReader, TopicSummary
+
+__all__ = ['CONTRACT_TOPICS', 'FIXED_FRAME', 'RunSeries', 'Series', 'find_topics', 'read_series']
+
+FIXED_FRAME = 'odom'
+"""REP 105's fixed frame: commands in it are fixed-frame velocities."""
+
+Array = NDArray[np.float64]
+
+CONTRACT_TOPICS: Mapping[str, tuple[str, ...]] = {
+    'odom': ('nav_msgs/msg/Odometry',),
+    'cmd_vel': ('geometry_msgs/msg/TwistStamped', 'geometry_msgs/msg/Twist'),
+    'wheel_torque_cmd': ('omnibase_msgs/msg/WheelTorqueCommand',),
+    'joint_states': ('sensor_msgs/msg/JointState',),
+    'energy': ('omnibase_msgs/msg/EnergyState',),
+    'controller_state': ('omnibase_msgs/msg/ControllerState',),
+    'rolling_forces': ('omnibase_msgs/msg/RollingForces',),
+}
+"""Contract name -> accepted types, of the topics the analysis uses."""
+
+
+@dataclass(frozen=True)
+class Series:
+    """Samples of one topic: stamps ``t`` and log times ``log_t`` (s, shape (n,)), named values (n, ...).
+
+    ``stamp_ns`` holds the stamps as integer nanoseconds, for exact matching across topics.
+    """
+
+    topic: str
+    t: Array
+    log_t: Array
+    stamp_ns: NDArray[np.int64]
+    values: dict[str, Array] = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> Array:
+        return self.values[name]
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+@dataclass(frozen=True)
+class RunSeries:
+    """The series found in a bag (by contract name) and the contract topics it lacks."""
+
+    series: dict[str, Series]
+    missing: tuple[str, ...]
+
+    def get(self, name: str) -> Series | None:
+        return self.series.get(name)
+
+
+def find_topics(topics: Mapping[str, TopicSummary], namespace: str | None = None) -> dict[str, str]:
+    """Contract name -> bag topic, for the contract topics present in the bag."""
+    found: dict[str, str] = {}
+    for name, types in CONTRACT_TOPICS.items():
+        matches = [topic.name for topic in topics.values()
+                   if topic.name.rsplit('/', 1)[-1] == name and topic.type in types
+                   and (namespace is None or topic.name == f"{namespace.rstrip('/')}/{name}")]
+        if len(matches) > 1:
+            raise BagError(f"several '{name}' topics ({', '.join(sorted(matches))}); choose a namespace")
+        if matches:
+            found[name] = matches[0]
+    return found
+
+
+def read_series(bag: BagReader, namespace: str | None = None) -> RunSeries:
+    """Decode the contract topics of ``bag`` into arrays."""
+    topics = find_topics(bag.topics, namespace)
+    samples: dict[str, list] = {name: [] for name in topics}
+    by_topic = {topic: name for name, topic in topics.items()}
+    for message in bag.messages(by_topic):
+        samples[by_topic[message.topic]].append((message.log_time, decode(message)))
+    series = {name: _EXTRACT[name](topics[name], rows) for name, rows in samples.items() if rows}
+    missing = tuple(name for name in CONTRACT_TOPICS if name not in series)
+    return RunSeries(series, missing)
+
+
+def _series(topic: str, rows: list, values: dict[str, Array], stamped: bool = True) -> Series:
+    log_ns = np.array([log_time for log_time, _ in rows], dtype=np.int64)
+    stamp_ns = np.array([time_to_ns(msg.header.stamp) for _, msg in rows], dtype=np.int64) if stamped else log_ns
+    return Series(topic, stamp_ns * 1e-9, log_ns * 1e-9, stamp_ns, values)
+
+
+def _odom(topic: str, rows: list) -> Series:
+    pose = [msg.pose.pose for _, msg in rows]
+    twist = [msg.twist.twist for _, msg in rows]
+    return _series(topic, rows, {
+        'position': np.array([[p.position.x, p.position.y] for p in pose]),
+        'yaw': np.array([quaternion_to_yaw(p.orientation) for p in pose]),
+        'twist': np.array([[v.linear.x, v.linear.y, v.angular.z] for v in twist]),
+    })
+
+
+def _cmd_vel(topic: str, rows: list) -> Series:
+    stamped = hasattr(rows[0][1], 'header')
+    twists = [msg.twist if stamped else msg for _, msg in rows]
+    fixed = [stamped and msg.header.frame_id.endswith(FIXED_FRAME) for _, msg in rows]
+    return _series(topic, rows, {'twist': np.array([[v.linear.x, v.linear.y, v.angular.z] for v in twists]),
+                                 'fixed_frame': np.array(fixed), 'stamped': np.array(stamped)}, stamped)
+
+
+def _torque(topic: str, rows: list) -> Series:
+    return _series(topic, rows, {'torque': np.array([list(msg.torque) for _, msg in rows])})
+
+
+def _joint_states(topic: str, rows: list) -> Series:
+    return _series(topic, rows, {
+        'position': np.array([list(msg.position) for _, msg in rows]),
+        'velocity': np.array([list(msg.velocity) for _, msg in rows]),
+        'effort': np.array([list(msg.effort) for _, msg in rows]),
+    })
+
+
+def _energy(topic: str, rows: list) -> Series:
+    fields = ('hamiltonian', 'supplied_power', 'dissipated_power', 'supplied_energy', 'dissipated_energy',
+              'balance_residual')
+    return _series(topic, rows, {name: np.array([getattr(msg, name) for _, msg in rows]) for name in fields})
+
+
+def _controller_state(topic: str, rows: list) -> Series:
+    return _series(topic, rows, {
+        'lyapunov': np.array([msg.lyapunov for _, msg in rows]),
+        'reference': np.array([list(msg.reference) for _, msg in rows]),
+        'torque': np.array([list(msg.torque) for _, msg in rows]),
+        'command': np.array([[msg.command.linear.x, msg.command.linear.y, msg.command.angular.z]
+                             for _, msg in rows]),
+    })
+
+
+def _rolling_forces(topic: str, rows: list) -> Series:
+    return _series(topic, rows, {
+        'multiplier': np.array([list(msg.multiplier) for _, msg in rows]),
+        'traction_force': np.array([list(msg.traction_force) for _, msg in rows]),
+    })
+
+
+_EXTRACT = {
+    'odom': _odom,
+    'cmd_vel': _cmd_vel,
+    'wheel_torque_cmd': _torque,
+    'joint_states': _joint_states,
+    'energy': _energy,
+    'controller_state': _controller_state,
+    'rolling_forces': _rolling_forces,
+}

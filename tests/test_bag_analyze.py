@@ -1,0 +1,176 @@
+"""analyze: figures and metrics of a bag whose values are built so that the metrics are known."""
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from ros_harness import executable
+
+pytest.importorskip('rclpy')
+
+RATE = 100  # Hz of the state topics
+N = 300
+COMMAND = (0.2, -0.1, 0.5)
+ERRORS = (0.01, 0.0, -0.02)  # the measured twist alternates command +- these
+V_JUMP = 0.003  # J, the one increase of V, at sample 123
+RESIDUAL_STEP = 1e-12  # J per sample of (H - H0) - (supplied - dissipated)
+GAP = 0.5  # s, a hole in /chatter
+
+
+def _ns(k: int) -> int:
+    return 10**9 + k * 10**9 // RATE
+
+
+def _write_run(directory: Path, topics: set[str]) -> None:
+    from geometry_msgs.msg import TwistStamped
+    from nav_msgs.msg import Odometry
+    from omnibase_bag.definitions import DefinitionSource
+    from omnibase_bag.writer import BagWriter
+    from omnibase_msgs.msg import ControllerState, EnergyState, RollingForces, WheelTorqueCommand
+    from omnibase_ros.conversions import time_from_ns, yaw_to_quaternion
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+    definitions = DefinitionSource()
+    with BagWriter(directory) as bag:
+        channels = {}
+        for name, msg_type in (('odom', Odometry), ('cmd_vel', TwistStamped), ('energy', EnergyState),
+                               ('controller_state', ControllerState), ('rolling_forces', RollingForces),
+                               ('wheel_torque_cmd', WheelTorqueCommand), ('joint_states', JointState),
+                               ('chatter', String)):
+            if name in topics:
+                type_name = f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
+                channels[name] = bag.add_topic(f'/robot/{name}', type_name, definitions.definition(type_name))
+
+        def write(name: str, k: int, msg) -> None:
+            if name in channels:
+                if hasattr(msg, 'header'):
+                    msg.header.stamp = time_from_ns(_ns(k))
+                bag.write(channels[name], _ns(k), serialize_message(msg), _ns(k))
+
+        v = 1.0
+        for k in range(N):
+            sign = 1.0 if k % 2 else -1.0
+            odom = Odometry()
+            odom.pose.pose.position.x, odom.pose.pose.position.y = math.cos(k / N), math.sin(k / N)
+            odom.pose.pose.orientation = yaw_to_quaternion(0.01 * k)
+            odom.twist.twist.linear.x = COMMAND[0] + sign * ERRORS[0]
+            odom.twist.twist.linear.y = COMMAND[1] + sign * ERRORS[1]
+            odom.twist.twist.angular.z = COMMAND[2] + sign * ERRORS[2]
+            write('odom', k, odom)
+            if k % 10 == 0:
+                command = TwistStamped()
+                command.twist.linear.x, command.twist.linear.y, command.twist.angular.z = COMMAND
+                write('cmd_vel', k, command)
+            hamiltonian = 0.5 + 0.001 * k
+            write('energy', k, EnergyState(hamiltonian=hamiltonian, supplied_energy=0.002 * k,
+                                           dissipated_energy=0.001 * k - RESIDUAL_STEP * k,
+                                           balance_residual=RESIDUAL_STEP * k))
+            v += V_JUMP if k == 123 else -0.001
+            write('controller_state', k, ControllerState(lyapunov=v, torque=[0.1, 0.2, 0.3]))
+            write('rolling_forces', k, RollingForces(traction_force=[1.0, -1.0, 0.5 * sign]))
+            write('wheel_torque_cmd', k, WheelTorqueCommand(torque=[0.1, 0.2, 0.3]))
+            write('joint_states', k, JointState(velocity=[1.0, 2.0, 3.0], effort=[0.1, 0.2, 0.3]))
+            if k < 100 or k >= 100 + GAP * RATE:
+                write('chatter', k, String(data='x'))
+
+
+ALL = {'odom', 'cmd_vel', 'energy', 'controller_state', 'rolling_forces', 'wheel_torque_cmd', 'joint_states',
+       'chatter'}
+
+
+def _analyze(bag: Path, output: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([str(executable('omnibase_bag', 'analyze')), str(bag), '-o', str(output)],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_metrics_and_figures_of_a_complete_run(tmp_path: Path) -> None:
+    _write_run(tmp_path / 'run', ALL)
+    result = _analyze(tmp_path / 'run', tmp_path / 'out')
+    assert result.returncode == 0, result.stderr
+    metrics = json.loads((tmp_path / 'out' / 'metrics.json').read_text())
+    tracking = metrics['velocity_tracking']
+    for axis, error in zip(('vx', 'vy', 'wz'), ERRORS):
+        assert tracking[f'rms_{axis}'] == pytest.approx(abs(error), abs=1e-12)
+    assert tracking['samples'] == N
+    balance = metrics['energy_balance']
+    assert balance['max_abs_residual'] == pytest.approx(RESIDUAL_STEP * (N - 1), rel=1e-3)
+    assert balance['max_abs_reported_residual'] == pytest.approx(RESIDUAL_STEP * (N - 1))
+    lyapunov = metrics['lyapunov']
+    assert lyapunov['max_increase'] == pytest.approx(V_JUMP) and lyapunov['increases'] == 1
+    assert lyapunov['at_time'] == pytest.approx(_ns(123) * 1e-9)
+    assert lyapunov['max_increase_zero_command'] is None  # the command is never zero here
+    chatter = metrics['topics']['/robot/chatter']
+    assert chatter['count'] == N - GAP * RATE
+    assert chatter['largest_gap'] == pytest.approx(GAP + 1 / RATE)
+    assert chatter['median_period'] == pytest.approx(1 / RATE)
+    assert metrics['topics']['/robot/odom']['count'] == N and metrics['missing_topics'] == []
+    for name in ('path', 'velocity', 'torques', 'energy', 'lyapunov', 'rolling_forces'):
+        png = Path(metrics['figures'][name])
+        assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and png.stat().st_size > 10_000
+
+
+def test_missing_topics_are_named_and_their_parts_skipped(tmp_path: Path) -> None:
+    _write_run(tmp_path / 'odom_only', {'odom'})
+    result = _analyze(tmp_path / 'odom_only', tmp_path / 'out')
+    assert result.returncode == 0, result.stderr
+    metrics = json.loads((tmp_path / 'out' / 'metrics.json').read_text())
+    assert set(metrics['missing_topics']) == ALL - {'odom', 'chatter'}
+    assert metrics['velocity_tracking'] is None and metrics['energy_balance'] is None and metrics['lyapunov'] is None
+    assert metrics['figures']['energy'] == 'missing: energy'
+    assert Path(metrics['figures']['path']).exists()
+    assert 'cmd_vel' in result.stderr and 'energy' in result.stderr
+
+
+def test_fixed_frame_commands_are_compared_in_the_chassis_frame(tmp_path: Path) -> None:
+    """A base turning while it follows an odom-frame velocity exactly: eta = R(yaw) qdot*, zero error.
+
+    Then a zero command, with V falling except for one rise of V_JUMP: the largest rise at rest.
+    """
+    from geometry_msgs.msg import TwistStamped
+    from nav_msgs.msg import Odometry
+    from omnibase_bag.definitions import DefinitionSource
+    from omnibase_bag.writer import BagWriter
+    from omnibase_msgs.msg import ControllerState
+    from omnibase_ros.conversions import time_from_ns, yaw_to_quaternion
+    from rclpy.serialization import serialize_message
+    qdot = (0.3, -0.2, 0.8)
+    definitions = DefinitionSource()
+    with BagWriter(tmp_path / 'fixed') as bag:
+        channels = {name: bag.add_topic(f'/{name}', type_name, definitions.definition(type_name)) for name, type_name in (
+            ('odom', 'nav_msgs/msg/Odometry'), ('cmd_vel', 'geometry_msgs/msg/TwistStamped'),
+            ('controller_state', 'omnibase_msgs/msg/ControllerState'))}
+
+        def write(name: str, k: int, msg) -> None:
+            msg.header.stamp = time_from_ns(_ns(k))
+            bag.write(channels[name], _ns(k), serialize_message(msg), _ns(k))
+
+        v = 1.0
+        for k in range(N):
+            moving = k < N // 2
+            yaw = qdot[2] * k / RATE
+            odom = Odometry()
+            odom.pose.pose.orientation = yaw_to_quaternion(yaw)
+            if moving:  # eta = R(yaw) qdot, written out (1)
+                odom.twist.twist.linear.x = math.cos(yaw) * qdot[0] + math.sin(yaw) * qdot[1]
+                odom.twist.twist.linear.y = -math.sin(yaw) * qdot[0] + math.cos(yaw) * qdot[1]
+                odom.twist.twist.angular.z = qdot[2]
+            write('odom', k, odom)
+            command = TwistStamped()
+            command.header.frame_id = 'robot1/odom'
+            if moving:
+                command.twist.linear.x, command.twist.linear.y, command.twist.angular.z = qdot
+            write('cmd_vel', k, command)
+            v += V_JUMP if k == N // 2 + 20 else (0.5 if moving else -0.001)
+            write('controller_state', k, ControllerState(lyapunov=v))
+    result = _analyze(tmp_path / 'fixed', tmp_path / 'out')
+    assert result.returncode == 0, result.stderr
+    metrics = json.loads((tmp_path / 'out' / 'metrics.json').read_text())
+    for axis in ('vx', 'vy', 'wz'):
+        assert metrics['velocity_tracking'][f'rms_{axis}'] == pytest.approx(0.0, abs=1e-12)
+    assert metrics['lyapunov']['max_increase'] == pytest.approx(0.5)
+    assert metrics['lyapunov']['max_increase_zero_command'] == pytest.approx(V_JUMP)

@@ -1,0 +1,74 @@
+"""A recorder killed with SIGKILL leaves every message up to its last written chunk readable."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+from ros_harness import NodeProcess, executable, spin_until
+
+pytest.importorskip('rclpy')
+rosbag2 = pytest.importorskip('rosbags.rosbag2')
+
+MAX_CHUNK_DURATION = 0.2  # s
+SLACK = 2.0  # s of messages before the kill that may still be in the open chunk or queues on a loaded machine
+
+
+def _stream_positions(path: Path) -> list[float]:
+    """position[0] of every JointState mcap's own stream reader gets out of the file, until it ends."""
+    from mcap.exceptions import McapError
+    from mcap.records import Message
+    from mcap.stream_reader import StreamReader
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+    positions = []
+    with open(path, 'rb') as stream:
+        try:
+            for record in StreamReader(stream, validate_crcs=True).records:
+                if isinstance(record, Message):
+                    positions.append(deserialize_message(record.data, JointState).position[0])
+        except (McapError, ValueError):
+            pass  # the end of a killed recording
+    return positions
+
+
+def test_sigkill_keeps_every_closed_chunk_and_repair_finishes_the_bag(test_node, tmp_path: Path) -> None:
+    from sensor_msgs.msg import JointState
+    namespace = f'/bagkill{os.getpid()}'
+    output = tmp_path / 'killed'
+    recorder = NodeProcess('omnibase_bag', 'recorder', namespace=namespace, params={
+        'output': str(output), 'topics': 'joint_states', 'max_chunk_duration': MAX_CHUNK_DURATION})
+    publisher = test_node.create_publisher(JointState, f'{namespace}/joint_states', 100)
+    try:
+        assert spin_until(test_node, lambda: publisher.get_subscription_count() > 0, 30.0), recorder.output()
+        published: list[float] = []  # wall time of each message k, position [k]
+        start = time.monotonic()
+        while time.monotonic() - start < 3.0:
+            publisher.publish(JointState(name=['w'], position=[float(len(published))]))
+            published.append(time.monotonic())
+            time.sleep(0.002)
+        kill_time = time.monotonic()
+        os.killpg(recorder.process.pid, signal.SIGKILL)
+        recorder.process.wait(10)
+    finally:
+        recorder.stop()
+    assert recorder.process.returncode == -signal.SIGKILL
+    assert not (output / 'metadata.yaml').exists()
+    mcap_file = output / 'killed_0.mcap'
+    positions = _stream_positions(mcap_file)
+    assert positions == [float(k) for k in range(len(positions))], 'not the published sequence from its start'
+    surely_written = sum(1 for t in published if t < kill_time - MAX_CHUNK_DURATION - SLACK)
+    assert len(positions) >= max(1, surely_written)
+
+    repaired = tmp_path / 'repaired'
+    result = subprocess.run([str(executable('omnibase_bag', 'repair')), str(output), '-o', str(repaired)],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert f'{len(positions)} messages' in result.stdout
+    with rosbag2.Reader(repaired) as reader:
+        assert reader.message_count == len(positions)
+        assert [c.msgtype for c in reader.connections] == ['sensor_msgs/msg/JointState']
