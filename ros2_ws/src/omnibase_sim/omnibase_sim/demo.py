@@ -131,7 +131,8 @@ def summary(folder: Path, metrics: dict[str, Any], wall: float, scenario: str) -
             f'{axis} {tracking[key]:.4f}' for axis, key in (('vx', 'rms_vx'), ('vy', 'rms_vy'), ('wz', 'rms_wz'))
             if tracking.get(key) is not None) + ' (m/s, m/s, rad/s)',
         f'  energy balance: largest |H - H0 - (supplied - dissipated)| = '
-        f'{energy.get("max_abs_residual", float("nan")):.3e} J, supplied {energy.get("supplied_energy", 0.0):.3f} J',
+        f'{energy.get("max_abs_residual", float("nan")):.3e} J; net energy supplied '
+        f'{energy.get("supplied_energy", 0.0):.3e} J, dissipated {energy.get("dissipated_energy", 0.0):.3e} J',
         f'  Lyapunov function V: largest rise between samples {lyapunov.get("max_increase", 0.0):.3e} J '
         f'({lyapunov.get("increases", 0)} rises, where the command changes)',
         f'  missing topics: {", ".join(metrics.get("missing_topics") or []) or "none"}',
