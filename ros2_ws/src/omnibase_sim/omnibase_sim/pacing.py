@@ -51,6 +51,7 @@ class Pacer:
     def wait(self) -> bool | None:
         """Sleep until the next step is due; return whether it is late, None when interrupted."""
         if self._period_ns == 0.0:
+            time.sleep(0)  # unpaced: still hand the GIL to the node's other threads every step
             return False
         due_ns = self._anchor_ns + round(self._index * self._period_ns)
         remaining_ns = due_ns - self._clock()
