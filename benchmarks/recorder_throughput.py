@@ -11,7 +11,13 @@ publishes from this process:
   (reliable) so that the measure is the recorder's, not the publisher's history;
 - suite: the suite's real topic mix at its full rates for ``--seconds``: /clock at the 1 kHz
   physics rate, odom, joint_states, energy, rolling_forces, wheel_torque_cmd and controller_state
-  at 1 kHz, cmd_vel (TwistStamped) at 50 Hz, each publisher reliable with depth 10 as the suite's.
+  at 1 kHz, cmd_vel (TwistStamped) at 50 Hz, each publisher reliable with the suite's depth
+  (``omnibase_ros.qos.STREAM_DEPTH``; ``--depth 10`` shows what rclpy's usual depth loses).
+
+- nodes: the installed simulator (physics 1 kHz, state topics at 1 kHz) and controller (1 kHz on
+  sim time) for ``--seconds``; the simulator starts paused, is resumed once the recorder listens
+  and paused again at the end, so that it has published exactly one /clock per step and one state
+  message per step on each state topic (the controller's counts are not known: shown as recorded).
 
 Then it stops the recorder with SIGINT and reads the bag back: the recorded count beside the
 published count per topic, and the rates.  Targets (issue 6): no loss in the suite mix for 60 s;
@@ -33,6 +39,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'tests'))
 
+from omnibase_ros.qos import STREAM_DEPTH  # noqa: E402
 from ros_harness import NodeProcess, spin_until  # noqa: E402
 
 NAMESPACE = f'/recbench{os.getpid()}'
@@ -135,11 +142,11 @@ def _burst(count: int, publishers: int) -> Callable[[], dict[str, int]]:
     return publish
 
 
-def _suite(node: Any, seconds: float) -> Callable[[], dict[str, int]]:
+def _suite(node: Any, seconds: float, depth: int) -> Callable[[], dict[str, int]]:
     from rclpy.duration import Duration
     from rclpy.qos import QoSProfile
     suite = _suite_messages()
-    publishers = {topic: node.create_publisher(kind, _full(topic), QoSProfile(depth=10))
+    publishers = {topic: node.create_publisher(kind, _full(topic), QoSProfile(depth=depth))
                   for topic, (kind, _, _) in suite.items()}
 
     def publish() -> dict[str, int]:
@@ -161,6 +168,46 @@ def _suite(node: Any, seconds: float) -> Callable[[], dict[str, int]]:
     return publish
 
 
+SIM_TOPICS = ('/clock', 'odom', 'joint_states', 'energy', 'rolling_forces')
+CONTROLLER_TOPICS = ('wheel_torque_cmd', 'controller_state')
+
+
+def _nodes(node: Any, seconds: float) -> tuple[list[NodeProcess], Callable[[], dict[str, int]]]:
+    """The simulator (paused) and controller; the call resumes, runs ``seconds`` and pauses it."""
+    from std_srvs.srv import Trigger
+    processes = [NodeProcess('omnibase_sim', 'simulator', namespace=NAMESPACE, params={
+                     'physics_rate': 1000, 'publish_rate': 1000, 'start_paused': True}),
+                 NodeProcess('omnibase_control', 'controller', namespace=NAMESPACE, params={
+                     'use_sim_time': True, 'control_rate': 1000.0})]
+    clients = {name: node.create_client(Trigger, f'{NAMESPACE}/{name}') for name in ('resume', 'pause')}
+
+    def call(name: str) -> str:
+        if not clients[name].wait_for_service(timeout_sec=30.0):
+            raise SystemExit(f'no {name} service:\n{processes[0].output()}')
+        future = clients[name].call_async(Trigger.Request())
+        spin_until(node, future.done, 30.0)
+        return future.result().message
+
+    def publish() -> dict[str, int]:
+        call('resume')
+        time.sleep(seconds)
+        steps = round(float(call('pause').split('t = ')[1].split()[0]) * 1000)
+        return {_full(topic): steps for topic in SIM_TOPICS}
+    return processes, publish
+
+
+def _stamped_after_zero(output: Path, topics: list[str]) -> dict[str, int]:
+    """Messages per topic stamped after t = 0 (the state the simulator publishes before it is resumed)."""
+    from omnibase_bag.message_types import decode
+    from omnibase_bag.reader import BagReader
+    counts = dict.fromkeys(topics, 0)
+    for message in BagReader(output).messages(topics):
+        value = decode(message)
+        stamp = value.clock if hasattr(value, 'clock') else value.header.stamp
+        counts[message.topic] += (stamp.sec, stamp.nanosec) != (0, 0)
+    return counts
+
+
 def _report(label: str, result: dict[str, Any]) -> bool:
     published, recorded = result['published'], result['recorded']
     total_published, total_recorded = sum(published.values()), sum(recorded.get(t, 0) for t in published)
@@ -180,6 +227,8 @@ def main() -> int:
     parser.add_argument('--seconds', type=float, default=60.0, help='length of the suite-mix run (s)')
     parser.add_argument('--burst', type=int, default=100_000, help='messages in the burst')
     parser.add_argument('--burst-publishers', type=int, default=2, help='publisher processes of the burst')
+    parser.add_argument('--depth', type=int, default=STREAM_DEPTH, help="history depth of the suite's publishers")
+    parser.add_argument('--skip-burst', action='store_true', help='skip the burst')
     parser.add_argument('--publisher', nargs=2, metavar=('TOPIC', 'COUNT'), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.publisher:
@@ -192,12 +241,24 @@ def main() -> int:
     node = rclpy.create_node('recorder_benchmark')
     lossless = True
     with tempfile.TemporaryDirectory() as tmp:
-        burst = _record(node, Path(tmp) / 'burst', _burst_topics(args.burst_publishers),
-                        _burst(args.burst, args.burst_publishers))
-        lossless &= _report(f'burst of {args.burst} small messages (JointState) from {args.burst_publishers} '
-                            'publishers', burst)
-        suite = _record(node, Path(tmp) / 'suite', list(_suite_messages()), _suite(node, args.seconds))
-        lossless &= _report('suite topic mix at full rates', suite)
+        if not args.skip_burst:
+            burst = _record(node, Path(tmp) / 'burst', _burst_topics(args.burst_publishers),
+                            _burst(args.burst, args.burst_publishers))
+            lossless &= _report(f'burst of {args.burst} small messages (JointState) from '
+                                f'{args.burst_publishers} publishers', burst)
+        suite = _record(node, Path(tmp) / 'suite', list(_suite_messages()), _suite(node, args.seconds, args.depth))
+        lossless &= _report(f'suite topic mix at full rates, publishers of depth {args.depth}', suite)
+        processes, publish = _nodes(node, args.seconds)
+        try:
+            topics = [_full(t) for t in SIM_TOPICS + CONTROLLER_TOPICS]
+            live = _record(node, Path(tmp) / 'nodes', topics, publish)
+        finally:
+            for process in processes:
+                process.stop()
+        live['recorded'].update(_stamped_after_zero(Path(tmp) / 'nodes', [_full(t) for t in SIM_TOPICS]))
+        live['published'].update({t: live['recorded'].get(t, 0) for t in topics[len(SIM_TOPICS):]})
+        lossless &= _report('simulator (state at 1 kHz) and controller (1 kHz); the controller\'s '
+                            'published counts are its recorded ones', live)
     node.destroy_node()
     rclpy.try_shutdown()
     print('\nno loss' if lossless else '\nMESSAGES LOST')

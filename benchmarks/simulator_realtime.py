@@ -2,27 +2,26 @@
 
     source env.sh && python benchmarks/simulator_realtime.py [--seconds 20]
 
-Runs the installed simulator at physics 1 kHz with the state topics at 100 Hz (alone, then
-with the others) and at 1 kHz, with a controller and a recorder beside it (stand-ins written below: the controller
-answers every joint state with a torque command, the recorder takes every message of every topic
-the simulator publishes, /clock included, as serialised bytes, as rosbag2 does); then alone with
-``real_time_factor: 0`` for the highest real-time factor.  Late steps and the real-time factor
-come from the simulator's own /diagnostics reports, CPU shares from /proc (user + system time
-over the measured window, 100 % = one core).
+Runs the installed simulator at physics 1 kHz with the state topics at 100 Hz (alone, then with
+the installed controller and recorder beside it) and at 1 kHz (with both); then alone with
+``real_time_factor: 0`` for the highest real-time factor.  The controller runs at its default
+200 Hz on sim time, the recorder records its default topics (/clock included) to a temporary
+bag.  Late steps and the real-time factor come from the simulator's own /diagnostics reports,
+CPU shares from /proc (user + system time over the measured window, 100 % = one core).
 
-First it measures the machine itself: a bare Python loop sleeping to 1 kHz deadlines and doing
-nothing else misses some slots on a loaded or virtual machine too; the simulator's late steps
-are to be read against that baseline.
+The baseline: in the same window of each paced run, a bare Python loop in its own process
+sleeps to 1 kHz deadlines and does nothing else.  On a virtual machine whose host pauses it
+that loop misses slots too; the simulator's late steps are to be read against it.
 
 Target (issue 4): 1 kHz held with < 0.1 % late steps and < 25 % of one core.
 """
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,6 +42,8 @@ class Result:
     late_steps: int
     paced_steps: int
     cpu: dict[str, float]
+    baseline_late: float | None
+    """Share of the 1 kHz slots the bare sleep loop missed in the same window."""
     machine: tuple[float, float]
     """Share of the machine's CPU time that was busy, and stolen by the hypervisor."""
 
@@ -78,8 +79,25 @@ def baseline(seconds: float) -> tuple[float, float]:
     return late / steps, (time.process_time() - cpu0) / seconds
 
 
+def stalls(seconds: float) -> tuple[int, float, float]:
+    """A busy loop that never sleeps: how often (>= 1 ms), how long in all and at most (s) it was stopped.
+
+    On a quiet machine nothing in the guest preempts it for a millisecond; what it sees is the
+    host pausing the virtual CPU, which no scheduling inside the guest can avoid.
+    """
+    count, total, longest = 0, 0, 0
+    end = time.monotonic_ns() + int(seconds * 1e9)
+    previous = time.monotonic_ns()
+    while previous < end:
+        now = time.monotonic_ns()
+        if now - previous >= 1_000_000:
+            count, total, longest = count + 1, total + now - previous, max(longest, now - previous)
+        previous = now
+    return count, total / 1e9, longest / 1e9
+
+
 def measure(label: str, seconds: float, sim_params: dict, helpers: tuple[str, ...]) -> Result:
-    """Run the simulator (and helper roles) and read its diagnostics over ``seconds`` after warm-up."""
+    """Run the simulator (and ``helpers``) and read its diagnostics over ``seconds`` after warm-up."""
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
 
@@ -94,30 +112,41 @@ def measure(label: str, seconds: float, sim_params: dict, helpers: tuple[str, ..
 
     node.create_subscription(DiagnosticArray, '/diagnostics', on_report, 10)
     params = {'physics_rate': 1000, 'diagnostics_period': 1.0, **sim_params}
-    processes = {'simulator': NodeProcess('omnibase_sim', 'simulator', params=params, namespace=NAMESPACE)}
-    for role in helpers:
-        processes[role] = _Helper(role)
-    try:
-        _spin_for(node, WARM_UP_S)
-        first = len(reports)
-        cpu0 = {role: cpu_seconds(p.process.pid) for role, p in processes.items()}
-        wall0, stat0 = time.monotonic(), machine_times()
-        _spin_for(node, seconds)
-        wall = time.monotonic() - wall0
-        cpu = {role: (cpu_seconds(p.process.pid) - cpu0[role]) / wall for role, p in processes.items()}
-        machine = machine_shares(stat0, machine_times())
-    finally:
-        for process in processes.values():
-            process.stop()
-        node.destroy_node()
+    paced = params.get('real_time_factor', 1.0) > 0
+    with tempfile.TemporaryDirectory() as tmp:
+        processes = {'simulator': NodeProcess('omnibase_sim', 'simulator', params=params, namespace=NAMESPACE)}
+        if 'controller' in helpers:
+            processes['controller'] = NodeProcess('omnibase_control', 'controller', namespace=NAMESPACE,
+                                                  params={'use_sim_time': True})
+        if 'recorder' in helpers:
+            processes['recorder'] = NodeProcess('omnibase_bag', 'recorder', namespace=NAMESPACE,
+                                                params={'output': f'{tmp}/bag'})
+        baseline = None
+        try:
+            _spin_for(node, WARM_UP_S)
+            first = len(reports)
+            cpu0 = {role: cpu_seconds(p.process.pid) for role, p in processes.items()}
+            wall0, stat0 = time.monotonic(), machine_times()
+            if paced:
+                baseline = subprocess.Popen([sys.executable, __file__, '--role', 'baseline', '--seconds',
+                                             str(seconds)], stdout=subprocess.PIPE, text=True)
+            _spin_for(node, seconds)
+            wall = time.monotonic() - wall0
+            cpu = {role: (cpu_seconds(p.process.pid) - cpu0[role]) / wall for role, p in processes.items()}
+            machine = machine_shares(stat0, machine_times())
+            baseline_late = float(baseline.communicate(timeout=60)[0]) if baseline else None
+        finally:
+            for process in processes.values():
+                process.stop()
+            node.destroy_node()
     window = reports[first:]
     if len(window) < 2:
         raise RuntimeError(f'{label}: too few diagnostics reports ({len(window)}); did the simulator start?')
     (t0, v0), (t1, v1) = window[0], window[-1]
     factor = (float(v1['sim_time']) - float(v0['sim_time'])) / (t1 - t0)
     late = sum(int(v['late_steps']) for _, v in window[1:])
-    paced = sum(int(v['paced_steps']) for _, v in window[1:])
-    return Result(label, factor, late, paced, cpu, machine)
+    paced_steps = sum(int(v['paced_steps']) for _, v in window[1:])
+    return Result(label, factor, late, paced_steps, cpu, baseline_late, machine)
 
 
 def _spin_for(node, seconds: float) -> None:
@@ -127,76 +156,18 @@ def _spin_for(node, seconds: float) -> None:
         rclpy.spin_once(node, timeout_sec=0.05)
 
 
-class _Helper:
-    """This script run as a stand-in controller or recorder in its own process group."""
-
-    def __init__(self, role: str) -> None:
-        self.process = subprocess.Popen([sys.executable, __file__, '--role', role, '--namespace', NAMESPACE],
-                                        start_new_session=True, stdout=subprocess.DEVNULL)
-
-    def stop(self) -> None:
-        self.process.terminate()
-        try:
-            self.process.wait(10)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            self.process.wait(10)
-
-
-def run_controller(namespace: str) -> None:
-    """Answer every joint state with a wheel-rate feedback torque stamped with its stamp."""
-    import rclpy
-    from omnibase_msgs.msg import WheelTorqueCommand
-    from sensor_msgs.msg import JointState
-
-    node = rclpy.create_node('standin_controller', namespace=namespace)
-    publisher = node.create_publisher(WheelTorqueCommand, 'wheel_torque_cmd', 10)
-
-    def answer(msg: JointState) -> None:
-        command = WheelTorqueCommand()
-        command.header.stamp = msg.header.stamp
-        command.torque = [0.05 * math.tanh(ref - rate) for ref, rate in zip((1.5, -1.0, 0.5), msg.velocity)]
-        publisher.publish(command)
-
-    node.create_subscription(JointState, 'joint_states', answer, 10)
-    rclpy.spin(node)
-
-
-def run_recorder(namespace: str) -> None:
-    """Take every message of the simulator's topics and /clock as serialised bytes."""
-    import rclpy
-    from nav_msgs.msg import Odometry
-    from omnibase_msgs.msg import EnergyState, RollingForces, WheelTorqueCommand
-    from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState
-
-    node = rclpy.create_node('standin_recorder', namespace=namespace)
-    kept: list[bytes] = []
-    topics = {'odom': Odometry, 'joint_states': JointState, 'energy': EnergyState,
-              'rolling_forces': RollingForces, 'wheel_torque_cmd': WheelTorqueCommand, '/clock': Clock}
-    for topic, message_type in topics.items():
-        node.create_subscription(message_type, topic, kept.append, 100, raw=True)
-    rclpy.spin(node)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--seconds', type=float, default=20.0, help='measured window per run (s)')
-    parser.add_argument('--role', choices=('controller', 'recorder'), help=argparse.SUPPRESS)
-    parser.add_argument('--namespace', default=NAMESPACE, help=argparse.SUPPRESS)
+    parser.add_argument('--role', choices=('baseline',), help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.role == 'baseline':
+        print(baseline(args.seconds)[0])
+        return
     import rclpy
-    import rclpy.executors
     rclpy.init()
     try:
-        if args.role == 'controller':
-            run_controller(args.namespace)
-        elif args.role == 'recorder':
-            run_recorder(args.namespace)
-        else:
-            report(args.seconds)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
+        report(args.seconds)
     finally:
         rclpy.try_shutdown()
 
@@ -204,8 +175,11 @@ def main() -> None:
 def report(seconds: float) -> None:
     print(f'machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}')
     late_share, cpu = baseline(min(seconds, 10.0))
-    print(f'baseline: a bare Python loop sleeping to 1 kHz deadlines misses {100 * late_share:.2f} % of its '
-          f'slots and uses {100 * cpu:.1f} % of a core')
+    print(f'baseline, machine otherwise idle: a bare Python loop sleeping to 1 kHz deadlines misses '
+          f'{100 * late_share:.2f} % of its slots and uses {100 * cpu:.1f} % of a core')
+    count, total, longest = stalls(5.0)
+    print(f'a busy loop that never sleeps was stopped {count} times for 1 ms or more in 5 s: {1e3 * total:.0f} ms '
+          f'in all ({20 * total:.1f} % of the time), the longest {1e3 * longest:.0f} ms')
     runs = [
         measure('physics 1 kHz, state 100 Hz, alone', seconds,
                 {'publish_rate': 100, 'real_time_factor': 1.0}, ()),
@@ -220,6 +194,8 @@ def report(seconds: float) -> None:
         cpu = ', '.join(f'{role} {100 * share:.1f} %' for role, share in run.cpu.items())
         late = f'{run.late_steps} of {run.paced_steps} late ({100 * run.late_steps / run.paced_steps:.3f} %)' \
             if run.paced_steps else 'unpaced'
+        if run.baseline_late is not None:
+            late += f'; bare sleep loop in the same window: {100 * run.baseline_late:.3f} % late'
         print(f'{run.label}:\n  real-time factor {run.real_time_factor:.3f}, {late}\n  CPU of one core: {cpu}'
               f'\n  machine: {100 * run.machine[0]:.0f} % busy, {100 * run.machine[1]:.1f} % stolen by the hypervisor')
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import itertools
 import os
 import struct
+import time
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +35,7 @@ POSITION_TOLERANCE = 1e-9  # m, rad, m/s: the offline model against the recordin
 TORQUE_TOLERANCE = 1e-12  # N m: the offline PID law against the recording
 ENERGY_TOLERANCE = 1e-9  # J: passivity of the midpoint integrator, (H - H0) - (supplied - dissipated)
 ATTEMPTS = 3  # live runs, when one differs from the first control period on (a startup race)
+SETTLE_S = 1.0  # s for the simulator and the controller to match each other's endpoints before t = 0
 _names = itertools.count()
 
 
@@ -113,6 +115,18 @@ def _wait_graph(node, timeout: float = 60.0, **expected: tuple[str, ...]) -> boo
     return spin_until(node, ready, timeout)
 
 
+def _resume(node, namespace: str) -> None:
+    from std_srvs.srv import Trigger
+    client = node.create_client(Trigger, f'{namespace}/resume')
+    try:
+        assert client.wait_for_service(timeout_sec=60.0), 'no resume service'
+        time.sleep(SETTLE_S)
+        future = client.call_async(Trigger.Request())
+        assert spin_until(node, future.done, 30.0) and future.result().success, 'the simulator did not resume'
+    finally:
+        node.destroy_client(client)
+
+
 def _odometry_bits(msg) -> tuple[str, str, bytes]:
     """Frames and the bits of every float of an Odometry message."""
     pose, twist = msg.pose.pose, msg.twist.twist
@@ -161,6 +175,11 @@ def _live_run(test_node, bag: Path, namespace: str, end: int) -> _LiveRun:
                           and test_node.count_publishers(f'{namespace}/cmd_vel') > 0, 60.0)
         controller = NodeProcess('omnibase_control', 'controller', namespace=namespace, params_file=params_file)
         processes.append(controller)
+        # the simulator was recorded started paused (its run parameters say so): resume it once the
+        # controller listens, so that its first state reaches the controller
+        assert _wait_graph(test_node, controller=(f'{namespace}/joint_states', f'{namespace}/odom',
+                                                  f'{namespace}/cmd_vel')), controller.output()
+        _resume(test_node, namespace)
         finished = spin_until(test_node, lambda: max(run.odometry, default=-1) >= end, 120.0)
         run.logs = simulator.output() + controller.output() + replay.output()
         assert finished, run.logs

@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 2750000000
+    nanoseconds: 2660000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 4661
+  message_count: 4517
   topics_with_message_count:
   - topic_metadata:
       name: /cmd_vel
@@ -50,29 +50,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-    message_count: 2751
-  - topic_metadata:
-      name: /controller_state
-      type: omnibase_msgs/msg/ControllerState
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_867dc87883c3c82ad70998e1473e0a5f56b946463c0a5d5088ec5dd0f8fd102b
-    message_count: 276
+    message_count: 2661
   - topic_metadata:
       name: /energy
       type: omnibase_msgs/msg/EnergyState
@@ -94,7 +72,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_7c0ff07d4ef86cdbe12b77c5344f326bf5b936eeea26cf8f4412afeae90ee490
-    message_count: 276
+    message_count: 267
   - topic_metadata:
       name: /joint_states
       type: sensor_msgs/msg/JointState
@@ -116,7 +94,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 276
+    message_count: 267
   - topic_metadata:
       name: /odom
       type: nav_msgs/msg/Odometry
@@ -138,7 +116,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 276
+    message_count: 267
   - topic_metadata:
       name: /rolling_forces
       type: omnibase_msgs/msg/RollingForces
@@ -160,7 +138,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5470930a491af6b1b0eadce1d324e248b877acdb497d3870399b2ebaa7feb0bd
-    message_count: 276
+    message_count: 267
   - topic_metadata:
       name: /wheel_torque_cmd
       type: omnibase_msgs/msg/WheelTorqueCommand
@@ -182,7 +160,29 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_77257d2e3b998f01c830b671a44b0ab78cf33fcb3b97c3add07f331bac2d70a7
-    message_count: 277
+    message_count: 268
+  - topic_metadata:
+      name: /controller_state
+      type: omnibase_msgs/msg/ControllerState
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_867dc87883c3c82ad70998e1473e0a5f56b946463c0a5d5088ec5dd0f8fd102b
+    message_count: 267
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -192,7 +192,7 @@ rosbag2_bagfile_information:
     starting_time:
       nanoseconds_since_epoch: 0
     duration:
-      nanoseconds: 2750000000
-    message_count: 4661
+      nanoseconds: 2660000000
+    message_count: 4517
   custom_data: {}
   ros_distro: jazzy

@@ -77,8 +77,9 @@
     publish_rate: 100
     publish_tf: true
     real_time_factor: 1.0
-    start_paused: false
+    start_paused: true
     start_type_description_service: true
+    steps_per_wakeup: 4
     thread_priority: 50
     twist_covariance_diagonal:
     - 0.001

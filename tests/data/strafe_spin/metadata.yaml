@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 3720000000
+    nanoseconds: 3680000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 6311
+  message_count: 6250
   topics_with_message_count:
   - topic_metadata:
       name: /cmd_vel
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
-    message_count: 351
+    message_count: 354
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-    message_count: 3721
+    message_count: 3681
   - topic_metadata:
       name: /controller_state
       type: omnibase_msgs/msg/ControllerState
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_867dc87883c3c82ad70998e1473e0a5f56b946463c0a5d5088ec5dd0f8fd102b
-    message_count: 373
+    message_count: 369
   - topic_metadata:
       name: /energy
       type: omnibase_msgs/msg/EnergyState
@@ -94,7 +94,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_7c0ff07d4ef86cdbe12b77c5344f326bf5b936eeea26cf8f4412afeae90ee490
-    message_count: 373
+    message_count: 369
   - topic_metadata:
       name: /joint_states
       type: sensor_msgs/msg/JointState
@@ -116,7 +116,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 373
+    message_count: 369
   - topic_metadata:
       name: /odom
       type: nav_msgs/msg/Odometry
@@ -138,7 +138,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 373
+    message_count: 369
   - topic_metadata:
       name: /rolling_forces
       type: omnibase_msgs/msg/RollingForces
@@ -160,7 +160,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5470930a491af6b1b0eadce1d324e248b877acdb497d3870399b2ebaa7feb0bd
-    message_count: 373
+    message_count: 369
   - topic_metadata:
       name: /wheel_torque_cmd
       type: omnibase_msgs/msg/WheelTorqueCommand
@@ -182,7 +182,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_77257d2e3b998f01c830b671a44b0ab78cf33fcb3b97c3add07f331bac2d70a7
-    message_count: 374
+    message_count: 370
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -192,7 +192,7 @@ rosbag2_bagfile_information:
     starting_time:
       nanoseconds_since_epoch: 0
     duration:
-      nanoseconds: 3720000000
-    message_count: 6311
+      nanoseconds: 3680000000
+    message_count: 6250
   custom_data: {}
   ros_distro: jazzy

@@ -38,7 +38,8 @@ _ATTEMPTS = 5
 _TIMEOUT = 120.0  # s of wall time for discovery and for one scenario
 _CALL_ATTEMPTS = 5
 _CALL_TIMEOUT = 5.0  # s for one parameter service call
-_SETTLE = 1.0  # s for the controller and the player to match each other's endpoints
+_SETTLE = 3.0  # s for the recorder, the controller and the player to match the simulator's endpoints
+SIMULATOR_TOPICS = ('/clock', '/odom', '/energy', '/rolling_forces', '/joint_states')
 
 
 def _spin_until(node: Any, predicate: Callable[[], bool], timeout: float = _TIMEOUT) -> bool:
@@ -102,13 +103,25 @@ def _announce_topics(node: Any) -> list[Any]:
     return [node.create_subscription(types[topic], topic, lambda msg: None, 1) for topic in CONTRACT_TOPICS]
 
 
+def _resume(node: Any, simulator: NodeProcess) -> None:
+    from std_srvs.srv import Trigger
+    client = node.create_client(Trigger, '/resume')
+    try:
+        _require(client.wait_for_service(timeout_sec=_TIMEOUT), 'the simulator has no resume service', simulator)
+        future = client.call_async(Trigger.Request())
+        _require(_spin_until(node, future.done, _CALL_TIMEOUT * _CALL_ATTEMPTS) and future.result().success,
+                 'the simulator did not resume', simulator)
+    finally:
+        node.destroy_client(client)
+
+
 def _run_once(node: Any, scenario: Path, output: Path) -> dict[str, dict[str, Any]]:
     """One recording; the parameters of its nodes.
 
     Order: the recorder (subscribed to every contract topic before anything publishes), the
-    controller, the scenario player (its first command, sent once cmd_vel has subscribers, then
-    reaches both), time for them to find each other, then the simulator, which starts the loop as
-    soon as it sees the controller.
+    controller, the scenario player, then the simulator, paused; once its topics are in the graph,
+    time for everyone to match its endpoints, and it is resumed: its first state (t = 0) reaches
+    the recorder and the controller alike.
     """
     recorder = NodeProcess('omnibase_bag', 'recorder', params={
         'output': str(output), 'use_sim_time': True, 'compression': 'zstd'})
@@ -129,11 +142,14 @@ def _run_once(node: Any, scenario: Path, output: Path) -> dict[str, dict[str, An
                  'the scenario player did not come up', player)
         parameters = {'controller': _parameters(node, '/controller'),
                       'scenario_player': _parameters(node, '/scenario_player')}
-        time.sleep(_SETTLE)
         simulator = NodeProcess('omnibase_sim', 'simulator', params={
-            'lockstep': True, 'real_time_factor': 1.0, 'publish_rate': PUBLISH_RATE})
+            'lockstep': True, 'real_time_factor': 1.0, 'publish_rate': PUBLISH_RATE, 'start_paused': True})
         started.append(simulator)
         parameters['simulator'] = _parameters(node, '/simulator')
+        _require(_spin_until(node, lambda: all(node.count_publishers(t) for t in SIMULATOR_TOPICS)),
+                 'the simulator did not come up', simulator)
+        time.sleep(_SETTLE)
+        _resume(node, simulator)
         _require(player.wait(_TIMEOUT) == 0, 'the scenario player did not finish', player, controller, simulator)
         simulator.stop()
     finally:

@@ -39,6 +39,7 @@ from omnibase_msgs.msg import ControllerState, WheelTorqueCommand
 from omnibase_ros.conversions import all_finite, quaternion_to_yaw, time_from_ns, time_to_ns
 from omnibase_ros.entry_point import run_node
 from omnibase_ros.parameters import declare_parameters
+from omnibase_ros.qos import STREAM_DEPTH
 
 from .commands import CHASSIS_FRAME, FIXED_FRAME, VelocityCommand
 from .controller_parameters import (CONTROLLER_PARAMETERS, GAIN_NAMES, LIMIT_NAMES, base_parameters,
@@ -85,8 +86,8 @@ class ControllerNode(Node):
         self._lockstep = v['lockstep']
         self._period = 1.0 / v['control_rate']
 
-        self._torque_pub = self.create_publisher(WheelTorqueCommand, 'wheel_torque_cmd', 10)
-        self._state_pub = self.create_publisher(ControllerState, 'controller_state', 10)
+        self._torque_pub = self.create_publisher(WheelTorqueCommand, 'wheel_torque_cmd', STREAM_DEPTH)
+        self._state_pub = self.create_publisher(ControllerState, 'controller_state', STREAM_DEPTH)
         self._joint_sub = self.create_subscription(JointState, 'joint_states', self._on_joint_state, 10)
         self._odom_sub = self.create_subscription(Odometry, 'odom', self._on_odom, 10)
         self._cmd_topic = self.resolve_topic_name('cmd_vel')

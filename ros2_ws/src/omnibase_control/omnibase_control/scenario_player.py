@@ -31,6 +31,7 @@ from rosgraph_msgs.msg import Clock as ClockMessage
 from omnibase_ros.conversions import time_from_ns, time_to_ns
 from omnibase_ros.entry_point import run_node
 from omnibase_ros.parameters import ParameterSpec, declare_parameters
+from omnibase_ros.qos import STREAM_DEPTH
 
 from .commands import CHASSIS_FRAME
 from .scenario import load_scenario, resolve_scenario
@@ -80,7 +81,7 @@ class ScenarioPlayer(Node):
         self._last_period: int | None = None
         self._done = False
         self._last_msg: Twist | TwistStamped | None = None
-        self._publisher = self.create_publisher(TwistStamped if self._stamped else Twist, 'cmd_vel', 10)
+        self._publisher = self.create_publisher(TwistStamped if self._stamped else Twist, 'cmd_vel', STREAM_DEPTH)
         if v['lockstep']:
             qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
             self._clock_sub = self.create_subscription(ClockMessage, '/clock', self._on_clock, qos)

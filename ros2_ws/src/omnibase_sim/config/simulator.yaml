@@ -23,10 +23,14 @@
                               # must divide physics_rate; in lockstep it is the control period
     real_time_factor: 1.0     # sim seconds per wall second; 0 = as fast as possible; late steps are
                               # caught up in whole steps and counted, never by stretching dt
+    steps_per_wakeup: 4       # 1-100 physics steps per wake-up of the paced physics thread: fewer
+                              # wake-ups cost less CPU; sim time leads the wall clock by at most
+                              # steps_per_wakeup - 1 steps
     thread_priority: 50       # read-only; SCHED_FIFO priority (1-99) of the physics thread while
                               # real_time_factor > 0 (as ros2_control's controller_manager); 0 = normal
                               # scheduling; needs CAP_SYS_NICE or an rtprio limit, else one log line
-    start_paused: false       # read-only; start paused, then use the resume or step service
+    start_paused: false       # read-only; start paused, then use the resume or step service;
+                              # the first state (t = 0) goes out on resume
     lockstep: false           # read-only; after each control period wait for the wheel_torque_cmd
                               # whose header.stamp is that period's sim time (repeatable closed loops);
                               # the first state (t = 0) goes out once joint_states has a subscriber

@@ -1,26 +1,29 @@
-"""The simulator's outgoing messages, filled from a :class:`~omnibase_sim.simulation.Snapshot`.
+"""The simulator's outgoing messages, serialised from a :class:`~omnibase_sim.simulation.Snapshot`.
 
 Frames follow REP 105 (``odom`` fixed, ``base_link`` chassis, both after ``frame_prefix``).
-Messages are built once and refilled: rclpy serialises on ``publish``, and building an Odometry
-costs more than integrating a hundred steps.
+Every message is packed here as CDR bytes (:mod:`omnibase_sim.cdr`) and published as such:
+rclpy's conversion of message objects would cost more than the physics at these rates.
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
-from geometry_msgs.msg import TransformStamped
-from nav_msgs.msg import Odometry
-from omnibase_msgs.msg import EnergyState, RollingForces
-from omnibase_ros.conversions import time_from_ns, yaw_to_quaternion
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-
+from .cdr import ENCAPSULATION, CdrLayout
 from .simulation import Snapshot
 
-__all__ = ['JOINT_NAMES', 'StateMessages', 'covariance_matrix']
+__all__ = ['JOINT_NAMES', 'StateMessages', 'StatePayloads', 'clock_bytes', 'covariance_matrix']
 
 JOINT_NAMES = ('wheel_1_joint', 'wheel_2_joint', 'wheel_3_joint')
 """Wheel joints in the order of E."""
+
+_CLOCK = CdrLayout().stamp().build()  # rosgraph_msgs/Clock
+
+
+def clock_bytes(time_ns: int) -> bytes:
+    """rosgraph_msgs/Clock at ``time_ns`` (>= 0) as CDR bytes."""
+    return _CLOCK.pack(ENCAPSULATION, *divmod(time_ns, 1_000_000_000))
 
 
 def covariance_matrix(diagonal: Sequence[float]) -> list[float]:
@@ -31,73 +34,84 @@ def covariance_matrix(diagonal: Sequence[float]) -> list[float]:
     return matrix
 
 
+class StatePayloads(NamedTuple):
+    """CDR bytes of the state messages of one instant."""
+
+    odometry: bytes
+    """nav_msgs/Odometry."""
+    joint_state: bytes
+    """sensor_msgs/JointState."""
+    energy: bytes
+    """omnibase_msgs/EnergyState."""
+    rolling_forces: bytes
+    """omnibase_msgs/RollingForces."""
+    transform: bytes
+    """tf2_msgs/TFMessage with the one transform odom -> base_link."""
+
+
 class StateMessages:
-    """Reused messages of one simulator: /clock, odom, joint_states, energy, rolling_forces, /tf."""
+    """Layouts and constant parts of one simulator's odom, joint_states, energy, rolling_forces, /tf."""
 
     def __init__(self, frame_prefix: str, pose_covariance: Sequence[float],
                  twist_covariance: Sequence[float]) -> None:
         odom_frame, base_frame = frame_prefix + 'odom', frame_prefix + 'base_link'
-        self.clock = Clock()
-        self.odometry = Odometry()
-        self.odometry.header.frame_id = odom_frame
-        self.odometry.child_frame_id = base_frame
+
+        layout = CdrLayout().stamp()  # nav_msgs/Odometry
+        self._odometry_frames = (*layout.string(odom_frame), *layout.string(base_frame))
+        self._odometry = layout.values('d', 7 + 36 + 6 + 36).build()  # pose, covariance, twist, covariance
         self.set_covariances(pose_covariance, twist_covariance)
-        self.joint_state = JointState(name=[frame_prefix + name for name in JOINT_NAMES])
-        self.energy = EnergyState()
-        self.rolling_forces = RollingForces()
-        self.rolling_forces.header.frame_id = odom_frame
-        self.transform = TransformStamped()
-        self.transform.header.frame_id = odom_frame
-        self.transform.child_frame_id = base_frame
+
+        layout = CdrLayout().stamp()  # sensor_msgs/JointState
+        names = (*layout.string(''), *layout.count(len(JOINT_NAMES)))
+        for name in JOINT_NAMES:
+            names += layout.string(frame_prefix + name)
+        self._joint_names = names
+        for _ in ('position', 'velocity', 'effort'):
+            layout.count(3)
+            layout.values('d', 3)
+        self._joint_state = layout.build()
+
+        layout = CdrLayout().stamp()  # omnibase_msgs/EnergyState
+        self._energy_frame = layout.string('')
+        self._energy = layout.values('d', 6).build()
+
+        layout = CdrLayout().stamp()  # omnibase_msgs/RollingForces: multiplier[3], traction_force[3], Wrench
+        self._rolling_frame = layout.string(odom_frame)
+        self._rolling_forces = layout.values('d', 3 + 3 + 6).build()
+
+        layout = CdrLayout()  # tf2_msgs/TFMessage of one geometry_msgs/TransformStamped
+        self._transform_count = layout.count(1)
+        layout.stamp()
+        self._transform_frames = (*layout.string(odom_frame), *layout.string(base_frame))
+        self._transform = layout.values('d', 3 + 4).build()
 
     def set_covariances(self, pose_covariance: Sequence[float], twist_covariance: Sequence[float]) -> None:
         """Diagonals (6 values each) of the odometry pose and twist covariances."""
-        self.odometry.pose.covariance = covariance_matrix(pose_covariance)
-        self.odometry.twist.covariance = covariance_matrix(twist_covariance)
+        self._pose_covariance = tuple(covariance_matrix(pose_covariance))
+        self._twist_covariance = tuple(covariance_matrix(twist_covariance))
 
-    def set_clock(self, time_ns: int) -> Clock:
-        """The /clock message at ``time_ns``."""
-        self.clock.clock.sec, self.clock.clock.nanosec = divmod(time_ns, 1_000_000_000)
-        return self.clock
-
-    def fill(self, snap: Snapshot) -> None:
-        """Refill odometry, joint state, energy, rolling forces and transform from ``snap``."""
-        stamp = time_from_ns(snap.time_ns)
+    def serialize(self, snap: Snapshot) -> StatePayloads:
+        """The state messages at ``snap`` as CDR bytes."""
+        stamp = divmod(snap.time_ns, 1_000_000_000)
         x, y, yaw = snap.pose
-        orientation = yaw_to_quaternion(yaw)
-        vx, vy, wz = snap.twist.tolist()
-
-        odom = self.odometry
-        odom.header.stamp = stamp
-        odom.pose.pose.position.x, odom.pose.pose.position.y = x, y
-        odom.pose.pose.orientation = orientation
-        odom.twist.twist.linear.x, odom.twist.twist.linear.y = vx, vy
-        odom.twist.twist.angular.z = wz
-
-        joints = self.joint_state
-        joints.header.stamp = stamp
-        joints.position = snap.wheel_angles
-        joints.velocity = snap.wheel_rates.tolist()
-        joints.effort = snap.torque
-
-        energy = self.energy
-        energy.header.stamp = stamp
-        energy.hamiltonian = snap.hamiltonian
-        energy.supplied_power = snap.supplied_power
-        energy.dissipated_power = snap.dissipated_power
-        energy.supplied_energy = snap.supplied_energy
-        energy.dissipated_energy = snap.dissipated_energy
-        energy.balance_residual = snap.balance_residual
-
-        rolling = self.rolling_forces
-        rolling.header.stamp = stamp
-        rolling.multiplier = snap.rolling.multipliers.tolist()
-        rolling.traction_force = snap.rolling.traction_forces.tolist()
-        fx, fy, tz = snap.rolling.chassis_wrench.tolist()
-        rolling.chassis_wrench.force.x, rolling.chassis_wrench.force.y = fx, fy
-        rolling.chassis_wrench.torque.z = tz
-
-        tf = self.transform
-        tf.header.stamp = stamp
-        tf.transform.translation.x, tf.transform.translation.y = x, y
-        tf.transform.rotation = orientation
+        qz, qw = math.sin(0.5 * yaw), math.cos(0.5 * yaw)  # rotation about z by yaw
+        seen = snap.observed
+        vx, vy, wz = seen.twist
+        fx, fy, tz = seen.chassis_wrench
+        return StatePayloads(
+            odometry=self._odometry.pack(
+                ENCAPSULATION, *stamp, *self._odometry_frames, x, y, 0.0, 0.0, 0.0, qz, qw,
+                *self._pose_covariance, vx, vy, 0.0, 0.0, 0.0, wz, *self._twist_covariance),
+            joint_state=self._joint_state.pack(
+                ENCAPSULATION, *stamp, *self._joint_names, 3, *snap.wheel_angles, 3, *seen.wheel_rates,
+                3, *snap.torque),
+            energy=self._energy.pack(
+                ENCAPSULATION, *stamp, *self._energy_frame, seen.hamiltonian, seen.supplied_power,
+                seen.dissipated_power, snap.supplied_energy, snap.dissipated_energy, snap.balance_residual),
+            rolling_forces=self._rolling_forces.pack(
+                ENCAPSULATION, *stamp, *self._rolling_frame, *seen.multipliers, *seen.traction_forces,
+                fx, fy, 0.0, 0.0, 0.0, tz),
+            transform=self._transform.pack(
+                ENCAPSULATION, *self._transform_count, *stamp, *self._transform_frames, x, y, 0.0,
+                0.0, 0.0, qz, qw),
+        )

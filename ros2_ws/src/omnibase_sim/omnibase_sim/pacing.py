@@ -1,13 +1,17 @@
 """Pacing fixed simulation steps against a monotonic wall clock at a real-time factor.
 
 Step k after the anchor is due at ``anchor + k * dt / real_time_factor`` of wall time.  The
-pacer sleeps until that deadline; when the process has fallen behind it does not sleep, so the
-missed steps run back to back (whole steps, dt unchanged) until it has caught up.  A step is
-*late* when it starts after the deadline of the step that follows it, i.e. it missed its slot.
-With a real-time factor of 0 steps run as fast as possible and none is late.
+pacer wakes once per ``steps_per_wakeup`` steps: it sleeps until the first step of a wake-up is
+due and lets the others of that wake-up run at once, so that sim time leads the wall clock by
+at most ``steps_per_wakeup - 1`` steps (each wake-up of a virtual machine costs tens of
+microseconds of CPU).  When the process has fallen behind it does not sleep, so the missed
+steps run back to back (whole steps, dt unchanged) until it has caught up.  A step is *late*
+when it starts after the deadline of the step that follows it, i.e. it missed its slot.  With a
+real-time factor of 0 steps run as fast as possible and none is late.
 """
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
 
@@ -22,10 +26,12 @@ class Pacer:
     """
 
     def __init__(self, dt_ns: float, factor: float, sleep: Callable[[float], bool],
-                 clock: Callable[[], int] = time.monotonic_ns) -> None:
+                 clock: Callable[[], int] = time.monotonic_ns, steps_per_wakeup: int = 1) -> None:
         self._dt_ns = dt_ns
         self._sleep = sleep
         self._clock = clock
+        self.steps_per_wakeup = steps_per_wakeup
+        """Steps run per wake-up (>= 1)."""
         self.paced_steps = 0
         """Steps run with a deadline (factor > 0)."""
         self.late_steps = 0
@@ -47,16 +53,20 @@ class Pacer:
         """Make the next step due one wall period from now (after a pause or a wait)."""
         self._anchor_ns = self._clock()
         self._index = 1
+        self._batch_left = 0
 
     def wait(self) -> bool | None:
-        """Sleep until the next step is due; return whether it is late, None when interrupted."""
+        """Sleep until the next step may run; return whether it is late, None when interrupted."""
         if self._period_ns == 0.0:
-            time.sleep(0)  # unpaced: still hand the GIL to the node's other threads every step
+            os.sched_yield()  # unpaced: still let the node's other threads take the interpreter lock
             return False
         due_ns = self._anchor_ns + round(self._index * self._period_ns)
-        remaining_ns = due_ns - self._clock()
-        if remaining_ns > 0 and self._sleep(remaining_ns / 1e9):
-            return None
+        if self._batch_left == 0:
+            remaining_ns = due_ns - self._clock()
+            if remaining_ns > 0 and self._sleep(remaining_ns / 1e9):
+                return None
+            self._batch_left = self.steps_per_wakeup
+        self._batch_left -= 1
         self._index += 1
         late = self._clock() >= due_ns + self._period_ns
         self.paced_steps += 1

@@ -14,10 +14,8 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
-from omnibase_model import (BaseParameters, MidpointIntegrator, RollingForces, chassis_to_world,
-                            dissipated_power, hamiltonian, mass_matrix, output, rolling_forces,
-                            validate_state, world_to_chassis)
+from omnibase_model import BaseParameters, MidpointIntegrator, chassis_to_world, hamiltonian, mass_matrix, validate_state
+from omnibase_model.observables import Observation, Observer
 from omnibase_model.validation import as_vector
 
 from .commands import clip_torque
@@ -34,23 +32,18 @@ class Snapshot(NamedTuple):
     time_ns: int
     pose: tuple[float, float, float]
     """x, y (m), yaw (rad) in odom; yaw unwrapped."""
-    twist: NDArray[np.float64]
-    """eta = [vx, vy, wz] in base_link (m/s, m/s, rad/s)."""
     wheel_angles: list[float]
     """theta_r (rad)."""
-    wheel_rates: NDArray[np.float64]
-    """Omega_r (rad/s)."""
     torque: list[float]
     """Wheel torques applied over the last step (N m)."""
     wrench: list[float]
     """External wrench h_e applied over the last step, fixed frame (N, N, N m)."""
-    hamiltonian: float
-    supplied_power: float
-    dissipated_power: float
     supplied_energy: float
     dissipated_energy: float
     balance_residual: float
-    rolling: RollingForces
+    """(H - H_0) - (supplied - dissipated energy) since the start or the last reset (J)."""
+    observed: Observation
+    """Velocities, H, the port powers and the rolling forces at this state and input."""
 
 
 class Simulation:
@@ -75,6 +68,7 @@ class Simulation:
         self.params = params
         self.physics_rate = physics_rate
         self._integrator = MidpointIntegrator(params, 1.0 / physics_rate)
+        self._observer = Observer(params)
         self._torque_limit = torque_limit
         self.command_timeout = command_timeout
         self.steps = 0
@@ -163,25 +157,18 @@ class Simulation:
         return expired
 
     def snapshot(self) -> Snapshot:
-        """The published quantities, from the model's port-Hamiltonian functions (slow path)."""
-        params, x, u = self.params, self.state[:6], self._u
-        y = output(params, x)  # [qdot; Omega_r] (21)
-        h = hamiltonian(params, x)  # (19)
+        """The published quantities (scalar fast path of the model's port-Hamiltonian functions)."""
+        observed = self._observer.observe(self.state, self._u)
         return Snapshot(
             time_ns=self.time_ns,
-            pose=(x[0], x[1], x[2]),
-            twist=world_to_chassis(x[2], y[:3]),  # eta = R qdot (1)
+            pose=(self.state[0], self.state[1], self.state[2]),
             wheel_angles=self.state[6:],
-            wheel_rates=y[3:],
-            torque=u[3:],
-            wrench=u[:3],
-            hamiltonian=h,
-            supplied_power=float(np.dot(u, y)),  # u^T y (21)
-            dissipated_power=dissipated_power(params, x),
+            torque=self._u[3:],
+            wrench=self._u[:3],
             supplied_energy=self.supplied_energy,
             dissipated_energy=self.dissipated_energy,
-            balance_residual=(h - self._h0) - (self.supplied_energy - self.dissipated_energy),
-            rolling=rolling_forces(params, x, u),
+            balance_residual=(observed.hamiltonian - self._h0) - (self.supplied_energy - self.dissipated_energy),
+            observed=observed,
         )
 
     def _set_input(self, wrench: Sequence[float], torque: Sequence[float]) -> None:

@@ -3,13 +3,13 @@
 A physics thread integrates the port-Hamiltonian model (16)-(21) with the model's midpoint
 integrator at ``physics_rate``, paces it against the monotonic clock at ``real_time_factor`` and
 publishes ``/clock`` every step and the state topics every ``physics_rate / publish_rate``
-steps.  Services, parameter changes and the disturbance subscription run in the executor of the
+steps, as CDR bytes packed by :mod:`omnibase_sim.messages`.  Services, parameter changes and the disturbance subscription run in the executor of the
 main thread and share one lock (a condition variable) with the physics thread.  Torque commands
-are taken by the physics thread itself at each step when running free (no executor wake-up, no
+are taken by the physics thread itself once per wake-up (``steps_per_wakeup``) when running free (no executor wake-up, no
 contention for the interpreter lock at the command rate) and delivered by the executor in
 lockstep, where the physics thread sleeps until the awaited one arrives.
 
-Inputs take effect at the next physics step; in lockstep at the next control-period boundary,
+Inputs take effect at the next physics step (commands running free: the next wake-up); in lockstep at the next control-period boundary,
 so that the trajectory depends only on the commands, not on when they arrive.  A wrench on
 ``disturbance`` (force and torque in the fixed frame ``odom``, header.frame_id ``odom`` or empty)
 acts for ``disturbance_duration`` s of sim time from then on, and replaces the previous one.
@@ -31,6 +31,7 @@ from omnibase_ros.conversions import time_to_ns
 from omnibase_ros.entry_point import run_node
 from omnibase_ros.parameters import ParameterValueError, declare_parameters
 from omnibase_ros.polling import NeverExecuted, taken_messages
+from omnibase_ros.qos import STREAM_DEPTH
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -41,7 +42,7 @@ from std_srvs.srv import Trigger
 
 from .commands import validate_torque, validate_wrench
 from .diagnostics import RateWindow
-from .messages import StateMessages
+from .messages import StateMessages, clock_bytes
 from .pacing import Pacer
 from .parameters import PHYSICAL_PARAMETERS, SIMULATOR_PARAMETERS, rate_conflict
 from .scheduling import set_thread_priority
@@ -91,16 +92,16 @@ class SimulatorNode(Node):
         self._answered_ns: int | None = None  # header.stamp of the last valid command (lockstep)
         self._thread_priority = p['thread_priority']
         self._priority = 0  # the physics thread's current SCHED_FIFO priority (0: normal)
-        self._pacer = Pacer(NS_PER_S / p['physics_rate'], p['real_time_factor'], self._nap)
+        self._pacer = Pacer(NS_PER_S / p['physics_rate'], p['real_time_factor'], self._nap,
+                            steps_per_wakeup=p['steps_per_wakeup'])
 
-        self._clock_pub = self.create_publisher(ClockMessage, '/clock', 10)
-        self._odom_pub = self.create_publisher(Odometry, 'odom', 10)
-        self._tf_pub = (self.create_publisher(TFMessage, '/tf', 100)
+        self._clock_pub = self.create_publisher(ClockMessage, '/clock', STREAM_DEPTH)
+        self._odom_pub = self.create_publisher(Odometry, 'odom', STREAM_DEPTH)
+        self._tf_pub = (self.create_publisher(TFMessage, '/tf', STREAM_DEPTH)
                         if TFMessage is not None and p['publish_tf'] else None)
-        self._tf_message = TFMessage(transforms=[self._messages.transform]) if self._tf_pub is not None else None
-        self._energy_pub = self.create_publisher(EnergyState, 'energy', 10)
-        self._rolling_pub = self.create_publisher(RollingForces, 'rolling_forces', 10)
-        self._joint_pub = self.create_publisher(JointState, 'joint_states', 10)
+        self._energy_pub = self.create_publisher(EnergyState, 'energy', STREAM_DEPTH)
+        self._rolling_pub = self.create_publisher(RollingForces, 'rolling_forces', STREAM_DEPTH)
+        self._joint_pub = self.create_publisher(JointState, 'joint_states', STREAM_DEPTH)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         # Running free, the physics thread takes the commands itself at each step; in lockstep the
         # executor delivers them, so that the physics thread can sleep until the awaited one.
@@ -127,10 +128,12 @@ class SimulatorNode(Node):
 
     def _run(self) -> None:
         try:
-            if self._lockstep and not self._wait_for_peers():
+            with self._lock:  # started paused: the first state goes out on resume, to whoever is there then
+                self._lock.wait_for(lambda: not self._paused or self._stopping)
+            if self._stopping or (self._lockstep and not self._wait_for_peers()):
                 return
             with self._lock:
-                self._clock_pub.publish(self._messages.set_clock(self._sim.time_ns))
+                self._clock_pub.publish(clock_bytes(self._sim.time_ns))
                 self._publish_state()
             self._pacer.restart()
             while self._next_step():
@@ -212,26 +215,26 @@ class SimulatorNode(Node):
     def _advance(self, latch: bool) -> None:
         """One physics step (lock held): apply pending inputs, integrate, publish /clock and the state."""
         sim = self._sim
-        if not self._lockstep:
-            self._take_commands()
+        if not self._lockstep and sim.steps % self._pacer.steps_per_wakeup == 0:
+            self._take_commands()  # once per wake-up
         if latch:
             sim.latch()
         if sim.step():
             self.get_logger().warning(
                 f'no wheel_torque_cmd for more than command_timeout = {sim.command_timeout} s: zero torque')
-        self._clock_pub.publish(self._messages.set_clock(sim.time_ns))
+        self._clock_pub.publish(clock_bytes(sim.time_ns))
         if sim.steps % self._period_steps == 0:
             self._publish_state()
 
     def _publish_state(self) -> None:
         """odom, /tf, energy, rolling_forces, joint_states at the current sim time (lock held)."""
-        self._messages.fill(self._sim.snapshot())
-        self._odom_pub.publish(self._messages.odometry)
+        payloads = self._messages.serialize(self._sim.snapshot())
+        self._odom_pub.publish(payloads.odometry)
         if self._tf_pub is not None:
-            self._tf_pub.publish(self._tf_message)
-        self._energy_pub.publish(self._messages.energy)
-        self._rolling_pub.publish(self._messages.rolling_forces)
-        self._joint_pub.publish(self._messages.joint_state)
+            self._tf_pub.publish(payloads.transform)
+        self._energy_pub.publish(payloads.energy)
+        self._rolling_pub.publish(payloads.rolling_forces)
+        self._joint_pub.publish(payloads.joint_state)
 
     def _nap(self, seconds: float) -> bool:
         """Pacing sleep; True when woken early (stop, pause, new real-time factor)."""
@@ -336,6 +339,7 @@ class SimulatorNode(Node):
                 self._period_steps = self._physics_rate // changes['publish_rate']
             if 'real_time_factor' in changes:
                 self._pacer.factor = changes['real_time_factor']
+            self._pacer.steps_per_wakeup = changes.get('steps_per_wakeup', self._pacer.steps_per_wakeup)
             if 'command_timeout' in changes:
                 self._sim.command_timeout = changes['command_timeout']
             if 'max_wheel_torque' in changes:

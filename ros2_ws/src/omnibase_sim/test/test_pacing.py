@@ -58,6 +58,28 @@ def test_falling_behind_runs_the_missed_steps_back_to_back_and_counts_them() -> 
     assert (pacer.paced_steps, pacer.late_steps) == (6, 3)
 
 
+def test_a_wakeup_runs_its_steps_at_once_ahead_of_their_deadlines_and_none_is_late() -> None:
+    clock = FakeClock()
+    pacer = Pacer(1 * MS, 1.0, clock.sleep, clock, steps_per_wakeup=4)
+    starts = []
+    for _ in range(8):
+        assert pacer.wait() is False
+        starts.append(clock.now)
+        clock.now += 100_000  # the step takes 0.1 ms
+    # Steps 1-4 start from 1 ms on, 5-8 from 5 ms on: two sleeps for eight steps.
+    assert starts == [t * MS // 10 for t in (10, 11, 12, 13, 50, 51, 52, 53)]
+    assert len(clock.sleeps) == 2 and (pacer.paced_steps, pacer.late_steps) == (8, 0)
+
+
+def test_a_stall_inside_a_wakeup_makes_the_steps_that_missed_their_slots_late() -> None:
+    clock = FakeClock()
+    pacer = Pacer(1 * MS, 1.0, clock.sleep, clock, steps_per_wakeup=4)
+    pacer.wait()  # step 1 at 1 ms
+    clock.now += 3_500_000  # a stall: now 4.5 ms; steps 2 and 3 (due 2, 3 ms) missed their slots
+    late = [pacer.wait() for _ in range(3)]
+    assert late == [True, True, False] and pacer.late_steps == 2
+
+
 def test_factor_zero_never_sleeps_and_is_never_late() -> None:
     clock = FakeClock()
     pacer = _pacer(0.0, clock)

@@ -117,15 +117,15 @@ def test_energy_balance_holds_to_round_off_and_powers_match_the_ports() -> None:
         _run(sim, 50)
     snap = sim.snapshot()
     assert snap.supplied_energy != 0.0 and snap.dissipated_energy > 0.0
-    assert abs(snap.balance_residual) < 1e-12 * max(1.0, snap.hamiltonian)
+    assert abs(snap.balance_residual) < 1e-12 * max(1.0, snap.observed.hamiltonian)
     # u^T y and b |Omega_r|^2 from the kinematics, independently of the port-Hamiltonian functions.
     x = np.array(sim.state[:6])
     qdot = x[3:] / np.array(FRICTION.mass_matrix_diagonal)
     omega = world_to_wheel_rates(FRICTION, x[2], qdot)
     u = np.array(snap.wrench + snap.torque)
-    assert_allclose(snap.supplied_power, u[:3] @ qdot + u[3:] @ omega, rtol=1e-12)
-    assert_allclose(snap.dissipated_power, FRICTION.wheel_friction * omega @ omega, rtol=1e-12)
-    assert_allclose(snap.wheel_rates, omega, rtol=1e-12)
+    assert_allclose(snap.observed.supplied_power, u[:3] @ qdot + u[3:] @ omega, rtol=1e-12)
+    assert_allclose(snap.observed.dissipated_power, FRICTION.wheel_friction * omega @ omega, rtol=1e-12)
+    assert_allclose(snap.observed.wheel_rates, omega, rtol=1e-12)
 
 
 def test_reset_sets_pose_and_twist_keeps_time_and_restarts_energy() -> None:
@@ -137,12 +137,12 @@ def test_reset_sets_pose_and_twist_keeps_time_and_restarts_energy() -> None:
     snap = sim.snapshot()
     assert snap.time_ns == 100_000_000 and sim.steps_since_reset == 0
     assert snap.pose == (1.0, -2.0, 0.5) and snap.wheel_angles == [0.0, 0.0, 0.0]
-    assert_allclose(snap.twist, [0.3, -0.1, 0.2], rtol=1e-14, atol=1e-16)
+    assert_allclose(snap.observed.twist, [0.3, -0.1, 0.2], rtol=1e-14, atol=1e-16)
     assert snap.torque == [0.0, 0.0, 0.0]
     assert (snap.supplied_energy, snap.dissipated_energy, snap.balance_residual) == (0.0, 0.0, 0.0)
     m = FRICTION.mass_matrix_diagonal
     kinetic = 0.5 * (m[0] * (0.3**2 + 0.1**2) + m[2] * 0.2**2)  # eta^T M eta / 2, M diagonal, |R eta| = |eta|
-    assert_allclose(snap.hamiltonian, kinetic, rtol=1e-14)
+    assert_allclose(snap.observed.hamiltonian, kinetic, rtol=1e-14)
 
 
 def test_reset_refuses_non_finite_values_and_keeps_the_state() -> None:

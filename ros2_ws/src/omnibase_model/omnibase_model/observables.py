@@ -1,0 +1,104 @@
+r"""What one state tells about the base, in scalar arithmetic: the simulator's fast path.
+
+:func:`~omnibase_model.port_hamiltonian.output`, :func:`~omnibase_model.port_hamiltonian.hamiltonian`,
+:func:`~omnibase_model.port_hamiltonian.rolling_forces` and their kin build 3x3 and 6x6 numpy
+matrices: clear, and about 150 microseconds for a full set.  :class:`Observer` gets the same
+quantities from the closed forms below in plain float arithmetic (a few microseconds), which a
+simulator publishing them at 1 kHz needs.  With :math:`M = \mathrm{diag}(m_{11}, m_{11}, m_{33})`,
+:math:`b G G^T = \mathrm{diag}(c_{xy}, c_{xy}, c_\varphi)` and
+:math:`C \dot q = k\,\dot\varphi\,[\dot y, -\dot x, 0]^T`, :math:`k = 3 J_r / (2 r^2)`:
+
+.. math::
+    \dot q = M^{-1}\tilde p, \quad \eta = R\dot q, \quad \Omega_r = E\eta, \quad
+    H = \tfrac12 \tilde p^T M^{-1} \tilde p, \quad
+    \ddot q = M^{-1}\big(-C\dot q - b G G^T \dot q + h_e + G\tau\big),
+
+    \dot\Omega_r = E\big(\dot R \dot q + R \ddot q\big), \quad
+    \lambda = \tau - b\,\Omega_r - J_r \dot\Omega_r, \quad F = G\lambda = R^T E^T \lambda.
+
+Inputs are not validated (hot path): the state and input the simulator holds were validated
+when they arrived.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import NamedTuple
+
+from .parameters import BaseParameters
+
+__all__ = ['Observation', 'Observer']
+
+Triple = tuple[float, float, float]
+
+
+class Observation(NamedTuple):
+    """The published quantities of one state and held input (SI units)."""
+
+    twist: Triple
+    """eta = R qdot in the chassis frame (m/s, m/s, rad/s) (1)."""
+    wheel_rates: Triple
+    """Omega_r = G^T qdot (rad/s) (3)."""
+    hamiltonian: float
+    """H (J) (19)."""
+    supplied_power: float
+    """u^T y (W) (21)."""
+    dissipated_power: float
+    """b |Omega_r|^2 (W)."""
+    multipliers: Triple
+    """lambda = r F_r per wheel (N m) (5)."""
+    traction_forces: Triple
+    """F_r = lambda / r (N) (4)."""
+    chassis_wrench: Triple
+    """F = G lambda in the fixed frame (N, N, N m) (4)."""
+
+
+class Observer:
+    """Evaluates :class:`Observation` for states ``[x, y, phi, p1, p2, p3, ...]`` of one base."""
+
+    def __init__(self, params: BaseParameters) -> None:
+        r, L = params.wheel_radius, params.base_radius
+        m11, _, m33 = params.mass_matrix_diagonal
+        c_xy, _, c_phi = params.damping_diagonal
+        self._inv_m11, self._inv_m33 = 1.0 / m11, 1.0 / m33
+        self._c_xy, self._c_phi = c_xy, c_phi
+        self._k = params.coriolis_coefficient
+        self._b, self._j = params.wheel_friction, params.wheel_inertia
+        self._inv_r, self._s3r, self._lr = 1.0 / r, 0.5 * math.sqrt(3.0) / r, L / r
+
+    def observe(self, state: Sequence[float], u: Sequence[float]) -> Observation:
+        """The quantities at ``state`` (6 or more floats) under the held ``u`` (6 floats)."""
+        _, _, phi, p1, p2, p3 = state[:6]
+        fex, fey, te, t1, t2, t3 = u
+        ir, s3r, lr = self._inv_r, self._s3r, self._lr
+        c, s = math.cos(phi), math.sin(phi)
+        qx, qy, w = p1 * self._inv_m11, p2 * self._inv_m11, p3 * self._inv_m33  # qdot = M^-1 p (20)
+        ex, ey = c * qx + s * qy, c * qy - s * qx  # eta = R qdot (1)
+        omega = _wheel_rates(ex, ey, w, ir, s3r, lr)  # Omega_r = E eta (3)
+        # G tau = R^T E^T tau (3), (4)
+        gx_c, gy_c = ((t1 + t3) * 0.5 - t2) * ir, (t1 - t3) * s3r
+        ax = (-self._k * w * qy - self._c_xy * qx + fex + c * gx_c - s * gy_c) * self._inv_m11  # qddot (21)
+        ay = (self._k * w * qx - self._c_xy * qy + fey + s * gx_c + c * gy_c) * self._inv_m11
+        az = (-self._c_phi * w + te + (t1 + t2 + t3) * lr) * self._inv_m33
+        # Rdot qdot + R qddot, then Omegadot = E (...) (6)
+        omega_dot = _wheel_rates(w * ey + c * ax + s * ay, -w * ex - s * ax + c * ay, az, ir, s3r, lr)
+        b, j = self._b, self._j
+        lam = (t1 - b * omega[0] - j * omega_dot[0], t2 - b * omega[1] - j * omega_dot[1],
+               t3 - b * omega[2] - j * omega_dot[2])  # (5)
+        fx_c, fy_c = ((lam[0] + lam[2]) * 0.5 - lam[1]) * ir, (lam[0] - lam[2]) * s3r  # E^T lambda
+        return Observation(
+            twist=(ex, ey, w),
+            wheel_rates=omega,
+            hamiltonian=0.5 * (p1 * qx + p2 * qy + p3 * w),  # (19)
+            supplied_power=fex * qx + fey * qy + te * w + t1 * omega[0] + t2 * omega[1] + t3 * omega[2],  # (21)
+            dissipated_power=b * (omega[0] ** 2 + omega[1] ** 2 + omega[2] ** 2),
+            multipliers=lam,
+            traction_forces=(lam[0] * ir, lam[1] * ir, lam[2] * ir),  # (4)
+            chassis_wrench=(c * fx_c - s * fy_c, s * fx_c + c * fy_c, (lam[0] + lam[1] + lam[2]) * lr),  # (4)
+        )
+
+
+def _wheel_rates(vx: float, vy: float, w: float, inv_r: float, s3r: float, lr: float) -> Triple:
+    """E [vx, vy, w] with the rows of E (1)."""
+    spin = w * lr
+    return (0.5 * vx * inv_r + vy * s3r + spin, spin - vx * inv_r, 0.5 * vx * inv_r - vy * s3r + spin)

@@ -1,0 +1,117 @@
+"""The CDR bytes the simulator publishes decode, with rclpy, to the messages of the snapshot.
+
+rclpy (Fast CDR) leaves alignment padding uninitialised, so bytes are compared through its
+deserialiser and by length; rosbags zeroes the padding, and is compared byte for byte for TFMessage.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip('rclpy')
+
+from nav_msgs.msg import Odometry  # noqa: E402
+from omnibase_model import BaseParameters  # noqa: E402
+from omnibase_msgs.msg import EnergyState, RollingForces  # noqa: E402
+from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from omnibase_sim.messages import JOINT_NAMES, StateMessages, clock_bytes  # noqa: E402
+from omnibase_sim.simulation import Simulation  # noqa: E402
+
+POSE_COVARIANCE = [1e-3, 2e-3, 1e6, 1e6, 1e6, 3e-3]
+TWIST_COVARIANCE = [4e-3, 5e-3, 1e6, 1e6, 1e6, 6e-3]
+
+
+@pytest.mark.parametrize('time_ns', [0, 1_000_000, 1_999_999_999, 2**31 * 1_000_000_000 - 1])
+def test_clock_bytes_equal_rclpy_serialisation(time_ns: int) -> None:
+    sec, nanosec = divmod(time_ns, 1_000_000_000)
+    message = Clock()
+    message.clock.sec, message.clock.nanosec = sec, nanosec
+    assert clock_bytes(time_ns) == serialize_message(message)
+
+
+def _snapshots(count: int):
+    """Snapshots of a randomly driven base, mid-run (non-zero everything)."""
+    rng = np.random.default_rng(11)
+    sim = Simulation(BaseParameters(wheel_friction=0.01), 1000, pose=(0.5, -1.5, 2.0), twist=(0.3, -0.2, 1.0))
+    for _ in range(count):
+        sim.command(rng.uniform(-0.5, 0.5, 3).tolist())
+        sim.push(rng.uniform(-2.0, 2.0, 3).tolist(), 0.5)
+        sim.latch()
+        for _ in range(int(rng.integers(1, 700))):
+            sim.step()
+        yield sim.snapshot()
+
+
+def _stamp(message, time_ns: int) -> None:
+    message.header.stamp.sec, message.header.stamp.nanosec = divmod(time_ns, 1_000_000_000)
+
+
+def _expected(snap, prefix: str) -> dict[str, object]:
+    """The rclpy messages of ``snap``, built field by field from the Snapshot's definitions."""
+    x, y, yaw = snap.pose
+    seen = snap.observed
+    odom = Odometry()
+    _stamp(odom, snap.time_ns)
+    odom.header.frame_id, odom.child_frame_id = prefix + 'odom', prefix + 'base_link'
+    odom.pose.pose.position.x, odom.pose.pose.position.y = x, y
+    odom.pose.pose.orientation.z, odom.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    odom.pose.covariance = np.diag(POSE_COVARIANCE).ravel()
+    odom.twist.twist.linear.x, odom.twist.twist.linear.y, odom.twist.twist.angular.z = seen.twist
+    odom.twist.covariance = np.diag(TWIST_COVARIANCE).ravel()
+    joints = JointState(name=[prefix + n for n in JOINT_NAMES], position=snap.wheel_angles,
+                        velocity=list(seen.wheel_rates), effort=snap.torque)
+    _stamp(joints, snap.time_ns)
+    energy = EnergyState(hamiltonian=seen.hamiltonian, supplied_power=seen.supplied_power,
+                         dissipated_power=seen.dissipated_power, supplied_energy=snap.supplied_energy,
+                         dissipated_energy=snap.dissipated_energy, balance_residual=snap.balance_residual)
+    _stamp(energy, snap.time_ns)
+    rolling = RollingForces(multiplier=seen.multipliers, traction_force=seen.traction_forces)
+    _stamp(rolling, snap.time_ns)
+    rolling.header.frame_id = prefix + 'odom'
+    wrench = rolling.chassis_wrench
+    wrench.force.x, wrench.force.y, wrench.torque.z = seen.chassis_wrench
+    return {'odometry': odom, 'joint_state': joints, 'energy': energy, 'rolling_forces': rolling}
+
+
+@pytest.mark.parametrize('prefix', ['', 'robot_2/'])
+def test_state_payloads_equal_rclpy_serialisation(prefix: str) -> None:
+    messages = StateMessages(prefix, POSE_COVARIANCE, TWIST_COVARIANCE)
+    for snap in _snapshots(20):
+        payloads = messages.serialize(snap)
+        for field, message in _expected(snap, prefix).items():
+            data = getattr(payloads, field)
+            assert deserialize_message(data, type(message)) == message, field
+            assert len(data) == len(serialize_message(message)), field
+
+
+def test_covariances_changed_at_run_time_reach_the_odometry() -> None:
+    messages = StateMessages('', [0.0] * 6, [0.0] * 6)
+    messages.set_covariances(POSE_COVARIANCE, TWIST_COVARIANCE)
+    snap = next(_snapshots(1))
+    odom = deserialize_message(messages.serialize(snap).odometry, Odometry)
+    assert odom.pose.covariance.tolist() == np.diag(POSE_COVARIANCE).ravel().tolist()
+    assert odom.twist.covariance.tolist() == np.diag(TWIST_COVARIANCE).ravel().tolist()
+
+
+def test_transform_payload_equals_rosbags_serialisation() -> None:
+    """tf2_msgs is not in the PyPI wheels: rosbags' own CDR serialiser is the reference here."""
+    typestore = pytest.importorskip('rosbags.typesys').get_typestore(
+        pytest.importorskip('rosbags.typesys').Stores.ROS2_JAZZY)
+    t = typestore.types
+    for snap in _snapshots(5):
+        x, y, yaw = snap.pose
+        sec, nanosec = divmod(snap.time_ns, 1_000_000_000)
+        transform = t['geometry_msgs/msg/TransformStamped'](
+            header=t['std_msgs/msg/Header'](stamp=t['builtin_interfaces/msg/Time'](sec=sec, nanosec=nanosec),
+                                            frame_id='robot/odom'),
+            child_frame_id='robot/base_link',
+            transform=t['geometry_msgs/msg/Transform'](
+                translation=t['geometry_msgs/msg/Vector3'](x=x, y=y, z=0.0),
+                rotation=t['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))))
+        expected = typestore.serialize_cdr(t['tf2_msgs/msg/TFMessage'](transforms=[transform]), 'tf2_msgs/msg/TFMessage')
+        assert StateMessages('robot/', [0.0] * 6, [0.0] * 6).serialize(snap).transform == bytes(expected)
