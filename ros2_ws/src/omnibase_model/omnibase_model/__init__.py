@@ -18,6 +18,9 @@ erratum: M is computed from its definition). Which file holds what:
 ``bond_graph/``
     Formulation 4, the bond graph of Fig. 2 as data with its causality assignment, and its
     regrouped (Fig. 3) and residual-sink (Fig. 4) forms.
+``observables.py``
+    The published quantities of one state (eta, Omega_r, H, port powers, lambda, F_r, F) in
+    scalar closed form: the simulator's fast path of the port-Hamiltonian functions.
 ``integrators.py``
     The passive implicit midpoint integrator (one base; N bases with numpy), solved without
     iteration so that H_{k+1} - H_k = dt u^T y_m, and an RK4 reference.
@@ -54,6 +57,7 @@ from .bond_graph import (
 )
 from .exceptions import InputError, OmnibaseError, ParameterError
 from .integrators import BatchMidpointIntegrator, MidpointIntegrator, StepResult, rk4_step
+from .observables import Observation, Observer
 from .kinematics import (
     chassis_to_wheel_rates,
     chassis_to_world,
@@ -119,6 +123,8 @@ __all__ = [
     'MidpointIntegrator',
     'ModulatedTransformer',
     'NewtonResult',
+    'Observation',
+    'Observer',
     'OmnibaseError',
     'ParameterError',
     'PidGains',

@@ -6,7 +6,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from omnibase_model import lagrange_kkt, newton_dynamics
-from omnibase_model.observables import Observer
+from omnibase_model import Observer
 from omnibase_model.port_hamiltonian import dissipated_power, hamiltonian, output, supplied_power
 
 CASES = 300

@@ -23,9 +23,9 @@
                               # must divide physics_rate; in lockstep it is the control period
     real_time_factor: 1.0     # sim seconds per wall second; 0 = as fast as possible; late steps are
                               # caught up in whole steps and counted, never by stretching dt
-    steps_per_wakeup: 4       # 1-100 physics steps per wake-up of the paced physics thread: fewer
-                              # wake-ups cost less CPU; sim time leads the wall clock by at most
-                              # steps_per_wakeup - 1 steps
+    steps_per_wakeup: 10      # 1-100 physics steps per wake-up of the paced physics thread (torque
+                              # commands are taken once per wake-up): fewer wake-ups cost less CPU;
+                              # sim time leads the wall clock by at most steps_per_wakeup - 1 steps
     thread_priority: 50       # read-only; SCHED_FIFO priority (1-99) of the physics thread while
                               # real_time_factor > 0 (as ros2_control's controller_manager); 0 = normal
                               # scheduling; needs CAP_SYS_NICE or an rtprio limit, else one log line

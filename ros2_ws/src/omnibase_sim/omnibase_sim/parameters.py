@@ -63,10 +63,10 @@ SIMULATOR_PARAMETERS: tuple[ParameterSpec, ...] = PHYSICAL_PARAMETERS + (
                   minimum=1, maximum=100_000),
     ParameterSpec('real_time_factor', float, 1.0,
                   'sim seconds per wall second; 0 runs as fast as possible', minimum=0.0, maximum=1000.0),
-    ParameterSpec('steps_per_wakeup', int, 4,
-                  'physics steps run per wake-up of the paced physics thread, which takes torque commands once per '
-                  'wake-up: fewer wake-ups cost less CPU, '
-                  'sim time then leads the wall clock by up to steps_per_wakeup - 1 steps',
+    ParameterSpec('steps_per_wakeup', int, 10,
+                  'physics steps run per wake-up of the paced physics thread, which takes torque commands once '
+                  'per wake-up; fewer wake-ups cost less CPU, and sim time leads the wall clock by up to '
+                  'steps_per_wakeup - 1 steps (10: one wake-up per state message at the default rates)',
                   minimum=1, maximum=100),
     ParameterSpec('thread_priority', int, 50,
                   'SCHED_FIFO priority (1-99) of the physics thread while paced (real_time_factor > 0); '

@@ -14,8 +14,8 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
-from omnibase_model import BaseParameters, MidpointIntegrator, chassis_to_world, hamiltonian, mass_matrix, validate_state
-from omnibase_model.observables import Observation, Observer
+from omnibase_model import (BaseParameters, MidpointIntegrator, Observation, Observer, chassis_to_world,
+                            hamiltonian, mass_matrix, validate_state)
 from omnibase_model.validation import as_vector
 
 from .commands import clip_torque

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import threading
 import time
+import traceback
 from collections.abc import Mapping
 from typing import Any
 
@@ -140,7 +141,7 @@ class SimulatorNode(Node):
                 pass
         except Exception:  # noqa: BLE001 - the thread must not die silently
             if self.context.ok() and not self._stopping:
-                self.get_logger().fatal('physics thread failed; shutting down', exc_info=True)
+                self.get_logger().fatal(f'physics thread failed; shutting down\n{traceback.format_exc()}')
                 self.context.try_shutdown()
 
     def _wait_for_peers(self) -> bool:
