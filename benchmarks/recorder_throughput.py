@@ -168,6 +168,7 @@ def _suite(node: Any, seconds: float, depth: int) -> Callable[[], dict[str, int]
     return publish
 
 
+DRAIN_S = 1.0  # s after the pause for the last messages to reach the recorder (reliable delivery)
 SIM_TOPICS = ('/clock', 'odom', 'joint_states', 'energy', 'rolling_forces')
 CONTROLLER_TOPICS = ('wheel_torque_cmd', 'controller_state')
 
@@ -192,6 +193,7 @@ def _nodes(node: Any, seconds: float) -> tuple[list[NodeProcess], Callable[[], d
         call('resume')
         time.sleep(seconds)
         steps = round(float(call('pause').split('t = ')[1].split()[0]) * 1000)
+        time.sleep(DRAIN_S)
         return {_full(topic): steps for topic in SIM_TOPICS}
     return processes, publish
 

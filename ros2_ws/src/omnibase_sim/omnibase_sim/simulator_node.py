@@ -217,7 +217,7 @@ class SimulatorNode(Node):
         """One physics step (lock held): apply pending inputs, integrate, publish /clock and the state."""
         sim = self._sim
         if not self._lockstep and sim.steps % self._pacer.steps_per_wakeup == 0:
-            self._take_commands()  # once per wake-up
+            self._take_commands()  # every steps_per_wakeup steps: about once per wake-up
         if latch:
             sim.latch()
         if sim.step():
