@@ -262,6 +262,7 @@ def test_invalid_parameter_changes_are_refused_and_the_node_keeps_running(simula
     refusals = {
         'publish_rate': (300, 'must divide'),
         'real_time_factor': (-1.0, 'out of range'),
+        'steps_per_wakeup': (0, 'out of range'),
         'max_wheel_torque': (math.nan, 'out of range'),
         'wheel_radius': (0.05, 'read-only'),
         'pose_covariance_diagonal': ([0.1, 0.1], '6 values'),
@@ -270,6 +271,8 @@ def test_invalid_parameter_changes_are_refused_and_the_node_keeps_running(simula
         result, = client.set_parameters(**{name: value})
         assert not result.successful and words in result.reason, (name, result.reason)
     result, = client.set_parameters(publish_rate=50)
+    assert result.successful
+    result, = client.set_parameters(steps_per_wakeup=3)
     assert result.successful
 
     def spaced_20_ms() -> bool:
