@@ -195,9 +195,15 @@ def report(seconds: float) -> None:
         late = f'{run.late_steps} of {run.paced_steps} late ({100 * run.late_steps / run.paced_steps:.3f} %)' \
             if run.paced_steps else 'unpaced'
         if run.baseline_late is not None:
-            late += f'; bare sleep loop in the same window: {100 * run.baseline_late:.3f} % late'
+            ratio = f', ratio {run.late_steps / run.paced_steps / run.baseline_late:.2f}' if run.baseline_late else ''
+            late += f'; bare sleep loop in the same window: {100 * run.baseline_late:.3f} % late{ratio}'
         print(f'{run.label}:\n  real-time factor {run.real_time_factor:.3f}, {late}\n  CPU of one core: {cpu}'
               f'\n  machine: {100 * run.machine[0]:.0f} % busy, {100 * run.machine[1]:.1f} % stolen by the hypervisor')
+    target = runs[1]
+    late_share = target.late_steps / target.paced_steps
+    print(f'\ntarget, state 100 Hz beside controller and recorder: CPU {100 * target.cpu["simulator"]:.1f} % '
+          f'({"met" if target.cpu["simulator"] < 0.25 else "NOT met"}: < 25 %), late steps {100 * late_share:.3f} % '
+          f'({"met" if late_share < 0.001 else "NOT met"}: < 0.1 %)')
 
 
 if __name__ == '__main__':
