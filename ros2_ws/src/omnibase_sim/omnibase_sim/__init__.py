@@ -2,9 +2,13 @@
 
 - :mod:`omnibase_sim.simulator_node`: the node (``ros2 run omnibase_sim simulator``) and its physics thread.
 - :mod:`omnibase_sim.simulation`: ROS-free fixed-step simulation with held inputs, sim time, energy.
-- :mod:`omnibase_sim.pacing`: deadlines against the monotonic clock, catch-up, late-step counting.
+- :mod:`omnibase_sim.pacing`: deadlines against the monotonic clock, wake-ups of several steps, catch-up,
+  late-step counting.
 - :mod:`omnibase_sim.commands`: the boundary checks of incoming torques and wrenches.
-- :mod:`omnibase_sim.messages`: the outgoing messages, refilled from a snapshot.
+- :mod:`omnibase_sim.messages`: the outgoing messages of a snapshot, packed as CDR bytes.
+- :mod:`omnibase_sim.cdr`: the CDR layout of fixed-size messages as one ``struct`` each.
 - :mod:`omnibase_sim.parameters`: the parameter table (``config/simulator.yaml`` lists it).
 - :mod:`omnibase_sim.scheduling`: SCHED_FIFO for the paced physics thread.
+- :mod:`omnibase_sim.diagnostics`: the real-time factor and late steps of each report.
+- :mod:`omnibase_sim.demo`: the main job (``ros2 run omnibase_sim demo``).
 """
