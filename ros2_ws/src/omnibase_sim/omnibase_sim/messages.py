@@ -45,8 +45,8 @@ class StatePayloads(NamedTuple):
     """omnibase_msgs/EnergyState."""
     rolling_forces: bytes
     """omnibase_msgs/RollingForces."""
-    transform: bytes
-    """tf2_msgs/TFMessage with the one transform odom -> base_link."""
+    transform: bytes | None
+    """tf2_msgs/TFMessage with the one transform odom -> base_link (None unless asked for)."""
 
 
 class StateMessages:
@@ -90,8 +90,8 @@ class StateMessages:
         self._pose_covariance = tuple(covariance_matrix(pose_covariance))
         self._twist_covariance = tuple(covariance_matrix(twist_covariance))
 
-    def serialize(self, snap: Snapshot) -> StatePayloads:
-        """The state messages at ``snap`` as CDR bytes."""
+    def serialize(self, snap: Snapshot, transform: bool = True) -> StatePayloads:
+        """The state messages at ``snap`` as CDR bytes; the TFMessage only with ``transform``."""
         stamp = divmod(snap.time_ns, 1_000_000_000)
         x, y, yaw = snap.pose
         qz, qw = math.sin(0.5 * yaw), math.cos(0.5 * yaw)  # rotation about z by yaw
@@ -113,5 +113,5 @@ class StateMessages:
                 fx, fy, 0.0, 0.0, 0.0, tz),
             transform=self._transform.pack(
                 ENCAPSULATION, *self._transform_count, *stamp, *self._transform_frames, x, y, 0.0,
-                0.0, 0.0, qz, qw),
+                0.0, 0.0, qz, qw) if transform else None,
         )

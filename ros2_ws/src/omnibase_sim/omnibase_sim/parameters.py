@@ -72,7 +72,8 @@ SIMULATOR_PARAMETERS: tuple[ParameterSpec, ...] = PHYSICAL_PARAMETERS + (
                   'SCHED_FIFO priority (1-99) of the physics thread while paced (real_time_factor > 0); '
                   '0 keeps normal scheduling; needs CAP_SYS_NICE or an rtprio limit, else one log line',
                   minimum=0, maximum=99, read_only=True),
-    ParameterSpec('start_paused', bool, False, 'start paused (use the resume or step service); the first state goes out on resume',
+    ParameterSpec('start_paused', bool, False,
+                  'start paused (use the resume or step service); the first state goes out on resume',
                   read_only=True),
     ParameterSpec('lockstep', bool, False,
                   'after each control period wait for the torque command stamped with its time',

@@ -167,7 +167,8 @@ class Simulation:
             wrench=self._u[:3],
             supplied_energy=self.supplied_energy,
             dissipated_energy=self.dissipated_energy,
-            balance_residual=(observed.hamiltonian - self._h0) - (self.supplied_energy - self.dissipated_energy),
+            balance_residual=((observed.hamiltonian - self._h0)
+                              - (self.supplied_energy - self.dissipated_energy)),
             observed=observed,
         )
 

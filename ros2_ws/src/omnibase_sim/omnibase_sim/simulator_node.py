@@ -3,16 +3,18 @@
 A physics thread integrates the port-Hamiltonian model (16)-(21) with the model's midpoint
 integrator at ``physics_rate``, paces it against the monotonic clock at ``real_time_factor`` and
 publishes ``/clock`` every step and the state topics every ``physics_rate / publish_rate``
-steps, as CDR bytes packed by :mod:`omnibase_sim.messages`.  Services, parameter changes and the disturbance subscription run in the executor of the
-main thread and share one lock (a condition variable) with the physics thread.  Torque commands
-are taken by the physics thread itself once per wake-up (``steps_per_wakeup``) when running free (no executor wake-up, no
-contention for the interpreter lock at the command rate) and delivered by the executor in
-lockstep, where the physics thread sleeps until the awaited one arrives.
+steps, as CDR bytes packed by :mod:`omnibase_sim.messages`.  Services, parameter changes and the
+disturbance subscription run in the executor of the main thread and share one lock (a condition
+variable) with the physics thread.  Torque commands are taken by the physics thread itself once
+per wake-up (``steps_per_wakeup``) when running free (no executor wake-up, no contention for the
+interpreter lock at the command rate) and delivered by the executor in lockstep, where the
+physics thread sleeps until the awaited one arrives.
 
-Inputs take effect at the next physics step (commands running free: the next wake-up); in lockstep at the next control-period boundary,
-so that the trajectory depends only on the commands, not on when they arrive.  A wrench on
-``disturbance`` (force and torque in the fixed frame ``odom``, header.frame_id ``odom`` or empty)
-acts for ``disturbance_duration`` s of sim time from then on, and replaces the previous one.
+Inputs take effect at the next physics step (commands running free: at the next wake-up); in
+lockstep at the next control-period boundary, so that the trajectory depends only on the
+commands, not on when they arrive.  A wrench on ``disturbance`` (force and torque in the fixed
+frame ``odom``, header.frame_id ``odom`` or empty) acts for ``disturbance_duration`` s of sim
+time from then on, and replaces the previous one.
 """
 from __future__ import annotations
 
@@ -229,7 +231,7 @@ class SimulatorNode(Node):
 
     def _publish_state(self) -> None:
         """odom, /tf, energy, rolling_forces, joint_states at the current sim time (lock held)."""
-        payloads = self._messages.serialize(self._sim.snapshot())
+        payloads = self._messages.serialize(self._sim.snapshot(), transform=self._tf_pub is not None)
         self._odom_pub.publish(payloads.odometry)
         if self._tf_pub is not None:
             self._tf_pub.publish(payloads.transform)

@@ -114,4 +114,6 @@ def test_transform_payload_equals_rosbags_serialisation() -> None:
                 translation=t['geometry_msgs/msg/Vector3'](x=x, y=y, z=0.0),
                 rotation=t['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))))
         expected = typestore.serialize_cdr(t['tf2_msgs/msg/TFMessage'](transforms=[transform]), 'tf2_msgs/msg/TFMessage')
-        assert StateMessages('robot/', [0.0] * 6, [0.0] * 6).serialize(snap).transform == bytes(expected)
+        messages = StateMessages('robot/', [0.0] * 6, [0.0] * 6)
+        assert messages.serialize(snap).transform == bytes(expected)
+        assert messages.serialize(snap, transform=False).transform is None
