@@ -29,7 +29,7 @@ from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 
 from omnibase_ros.conversions import time_from_ns, time_to_ns
-from omnibase_ros.entry_point import run_node
+from omnibase_ros.entry_point import run_node, shutdown_trigger
 from omnibase_ros.parameters import ParameterSpec, declare_parameters
 
 from .errors import BagError
@@ -93,6 +93,7 @@ class Replay(Node):
             names = [name for name in names if name != CLOCK_TOPIC]
         self._outputs = {name: self._publisher(name) for name in names}
         self._stop = threading.Event()
+        self._shut_down = shutdown_trigger(self)
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         if self.params['lockstep']:
             self._lockstep = _LockstepSchedule(self._bag, names)
@@ -190,7 +191,7 @@ class Replay(Node):
     def _finish(self) -> None:
         for publisher in self._outputs.values():
             publisher.wait_for_all_acked(_ACK_TIMEOUT)
-        self.context.try_shutdown()
+        self._shut_down()
 
     def on_shutdown(self) -> None:
         """Stop the playback thread."""

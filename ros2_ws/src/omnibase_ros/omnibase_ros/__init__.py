@@ -3,7 +3,8 @@
 - :mod:`omnibase_ros.parameters`: parameters declared once from a table of specs, with
   descriptors (description, range, read-only) and a validating set-parameters callback.
 - :mod:`omnibase_ros.entry_point`: ``main()`` for a node: clean shutdown on SIGINT/SIGTERM with
-  a last action (a zero command, a finalized file) and a one-line error instead of a traceback.
+  a last action (a zero command, a finalized file) and a one-line error instead of a traceback;
+  ``shutdown_trigger`` for a node's own threads to end it.
 - :mod:`omnibase_ros.conversions`: yaw quaternions, stamps, finite-array checks.
 - :mod:`omnibase_ros.processes`: start installed executables as `ros2 run` does, each in its
   own process group, and stop the whole group.

@@ -38,6 +38,17 @@ def _spin(node: Node) -> None:
         executor.shutdown()
 
 
+def shutdown_trigger(node: Node) -> Callable[[], None]:
+    """A function that any thread may call to have the node's executor shut the context down.
+
+    A context shut down from another thread can vanish between the executor's ``ok()`` check and
+    its next wait, which then fails with RCLError; a guard condition moves the shutdown onto the
+    executor's own thread.  Nothing happens until the node is spun.
+    """
+    guard = node.create_guard_condition(node.context.try_shutdown)
+    return guard.trigger
+
+
 def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -> int:
     """Create the node, spin it until SIGINT/SIGTERM, run its ``on_shutdown()``, return an exit code.
 

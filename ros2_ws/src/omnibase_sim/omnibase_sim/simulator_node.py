@@ -31,7 +31,7 @@ from omnibase_model import BaseParameters, InputError
 from omnibase_msgs.msg import EnergyState, RollingForces, WheelTorqueCommand
 from omnibase_msgs.srv import ResetState, StepSimulation
 from omnibase_ros.conversions import time_to_ns
-from omnibase_ros.entry_point import run_node
+from omnibase_ros.entry_point import run_node, shutdown_trigger
 from omnibase_ros.parameters import ParameterValueError, declare_parameters
 from omnibase_ros.polling import NeverExecuted, taken_messages
 from omnibase_ros.qos import STREAM_DEPTH
@@ -120,6 +120,7 @@ class SimulatorNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p['diagnostics_period'], self._report_diagnostics, clock=steady)
 
+        self._shut_down = shutdown_trigger(self)
         self._thread = threading.Thread(target=self._run, name='physics', daemon=True)
         self._thread.start()
         self.get_logger().info(
@@ -144,7 +145,7 @@ class SimulatorNode(Node):
         except Exception:  # noqa: BLE001 - the thread must not die silently
             if self.context.ok() and not self._stopping:
                 self.get_logger().fatal(f'physics thread failed; shutting down\n{traceback.format_exc()}')
-                self.context.try_shutdown()
+                self._shut_down()
 
     def _wait_for_peers(self) -> bool:
         """Lockstep: hold t = 0 until joint_states has a reader and wheel_torque_cmd a writer."""

@@ -1,4 +1,4 @@
-"""A physics thread that fails says why in one fatal log line and shuts its node's context down."""
+"""A physics thread that fails says why in one fatal log line and has its node's executor shut the context down."""
 from __future__ import annotations
 
 import threading
@@ -8,6 +8,7 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy')
 
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
 from omnibase_sim import simulation  # noqa: E402
@@ -24,13 +25,19 @@ def test_a_failing_step_is_logged_and_shuts_the_context_down(monkeypatch, capfd)
     context = rclpy.Context()
     rclpy.init(context=context)
     node = SimulatorNode(context=context, parameter_overrides=[Parameter('real_time_factor', value=0.0)])
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
     try:
         deadline = time.monotonic() + 10.0
         while context.ok() and time.monotonic() < deadline:
-            time.sleep(0.01)
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except ExternalShutdownException:
+                break
         assert not context.ok(), 'the context is still up after the physics thread failed'
         node._thread.join(5.0)
     finally:
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
     assert escaped == [], 'an exception escaped the physics thread'
