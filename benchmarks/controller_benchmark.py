@@ -39,16 +39,10 @@ from omnibase_control.wheel_controller import WheelController
 from omnibase_model import BaseParameters
 from omnibase_ros.conversions import time_from_ns, time_to_ns
 from omnibase_ros.processes import NodeProcess
+from omnibase_ros.spinning import spin_until
 
 JOINTS = ['wheel_1_joint', 'wheel_2_joint', 'wheel_3_joint']
 TICKS_PER_SECOND = os.sysconf('SC_CLK_TCK')
-
-
-def spin_until(node, predicate, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and not predicate():
-        rclpy.spin_once(node, timeout_sec=0.005)
-    return predicate()
 
 
 def percentiles(samples: list[float]) -> str:
@@ -118,9 +112,7 @@ def node_share(rate: float, seconds: float) -> tuple[float, float]:
     node.create_timer(0.05, lambda: cmd.publish(Twist(linear=Vector3(x=0.2), angular=Vector3(z=0.3))))
     try:
         with NodeProcess('omnibase_control', 'controller', params={'control_rate': rate, 'cmd_vel_type': 'twist'}) as proc:
-            deadline = time.monotonic() + 30.0
-            while len(states) < 50 and time.monotonic() < deadline:
-                rclpy.spin_once(node, timeout_sec=0.01)
+            spin_until(node, lambda: len(states) >= 50, 30.0)
             spin_until(node, lambda: False, 1.0)  # warm up
             cpu0, wall0, count0 = cpu_seconds(proc.process.pid), time.monotonic(), len(states)
             spin_until(node, lambda: False, seconds)

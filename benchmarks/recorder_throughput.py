@@ -40,7 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'tests'))
 
 from omnibase_ros.qos import STREAM_DEPTH  # noqa: E402
-from ros_harness import NodeProcess, spin_until  # noqa: E402
+from ros_harness import NodeProcess, call_until_answered, spin_until  # noqa: E402
 
 NAMESPACE = f'/recbench{os.getpid()}'
 
@@ -185,9 +185,10 @@ def _nodes(node: Any, seconds: float) -> tuple[list[NodeProcess], Callable[[], d
     def call(name: str) -> str:
         if not clients[name].wait_for_service(timeout_sec=30.0):
             raise SystemExit(f'no {name} service:\n{processes[0].output()}')
-        future = clients[name].call_async(Trigger.Request())
-        spin_until(node, future.done, 30.0)
-        return future.result().message
+        response = call_until_answered(node, lambda: clients[name].call_async(Trigger.Request()))
+        if response is None:
+            raise SystemExit(f'{name} did not answer:\n{processes[0].output()}')
+        return response.message
 
     def publish() -> dict[str, int]:
         call('resume')

@@ -8,30 +8,14 @@ tree) is set once per test session by ``conftest.py``.
 """
 from __future__ import annotations
 
-import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from omnibase_ros.processes import NodeProcess, executable  # noqa: F401  (re-exported for tests)
+from omnibase_ros.spinning import call_until_answered, spin_until  # noqa: F401  (re-exported for tests)
 
 ROOT = Path(__file__).resolve().parents[1]
 INSTALL = ROOT / 'ros2_ws' / 'install'
-
-
-def spin_until(node: Any, predicate: Callable[[], bool], timeout: float = 15.0,
-               executor: Any = None) -> bool:
-    """Spin ``node`` until ``predicate()`` holds or ``timeout`` seconds pass; return the predicate."""
-    import rclpy
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        if executor is not None:
-            executor.spin_once(timeout_sec=0.02)
-        else:
-            rclpy.spin_once(node, timeout_sec=0.02)
-    return predicate()
 
 
 class Collector:

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ros_harness import NodeProcess, executable, spin_until
+from ros_harness import NodeProcess, call_until_answered, executable, spin_until
 
 pytest.importorskip('rclpy')
 
@@ -121,8 +121,8 @@ def _resume(node, namespace: str) -> None:
     try:
         assert client.wait_for_service(timeout_sec=60.0), 'no resume service'
         time.sleep(SETTLE_S)
-        future = client.call_async(Trigger.Request())
-        assert spin_until(node, future.done, 30.0) and future.result().success, 'the simulator did not resume'
+        response = call_until_answered(node, lambda: client.call_async(Trigger.Request()))
+        assert response is not None and response.success, 'the simulator did not resume'
     finally:
         node.destroy_client(client)
 

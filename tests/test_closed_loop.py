@@ -12,13 +12,12 @@ import math
 import re
 import textwrap
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
-from ros_harness import NodeProcess, executable, spin_until
+from ros_harness import NodeProcess, call_until_answered, executable, spin_until
 
 RATE = 200  # Hz: the simulator's publish rate = the control period in lockstep = the player's rate
 SECOND = 1_000_000_000
@@ -143,8 +142,8 @@ def _call_trigger(node, service: str) -> None:
     from std_srvs.srv import Trigger
     client = node.create_client(Trigger, service)
     assert client.wait_for_service(timeout_sec=20.0), f'no {service} service'
-    future = client.call_async(Trigger.Request())
-    assert spin_until(node, future.done, 20.0) and future.result().success
+    response = call_until_answered(node, lambda: client.call_async(Trigger.Request()))
+    assert response is not None and response.success, f'{service} did not answer'
     node.destroy_client(client)
 
 
@@ -254,8 +253,8 @@ def test_regulation_to_rest_lyapunov_function_does_not_grow(closed_loop, record_
         assert client.wait_for_service(timeout_sec=20.0)
         request = ResetState.Request(x=0.3, y=-0.2, yaw=0.7, twist=Twist())
         request.twist.linear.x, request.twist.linear.y, request.twist.angular.z = 0.2, 0.1, 0.5
-        future = client.call_async(request)
-        assert spin_until(node, future.done, 20.0) and future.result().success
+        response = call_until_answered(node, lambda: client.call_async(request))
+        assert response is not None and response.success, 'reset did not answer'
         node.destroy_client(client)
 
     unsaturated = {'max_wheel_torque': '.inf'}

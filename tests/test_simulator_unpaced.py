@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from ros_harness import Collector, NodeProcess, spin_until
+from ros_harness import Collector, NodeProcess, call_until_answered, spin_until
 
 rosgraph_msgs = pytest.importorskip('rosgraph_msgs.msg')
 std_srvs = pytest.importorskip('std_srvs.srv')
@@ -43,6 +43,6 @@ def test_unpaced_simulator_runs_ahead_of_the_wall_clock(test_node) -> None:
         assert ratio > 1.5, f'sim time ran at only {ratio:.2f}x the wall clock'
         pause = test_node.create_client(std_srvs.Trigger, 'pause')
         assert pause.wait_for_service(timeout_sec=10.0)
-        future = pause.call_async(std_srvs.Trigger.Request())
-        assert spin_until(test_node, future.done, 10.0) and future.result().success
+        response = call_until_answered(test_node, lambda: pause.call_async(std_srvs.Trigger.Request()))
+        assert response is not None and response.success, 'pause did not answer'
         assert simulator.stop(timeout=10.0) == 0

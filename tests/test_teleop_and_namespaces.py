@@ -13,7 +13,7 @@ import time
 import numpy as np
 import pytest
 
-from ros_harness import Collector, NodeProcess, spin_until
+from ros_harness import Collector, NodeProcess, call_until_answered, spin_until
 
 geometry_msgs = pytest.importorskip('geometry_msgs.msg')
 nav_msgs = pytest.importorskip('nav_msgs.msg')
@@ -99,8 +99,8 @@ def test_two_namespaced_bases_run_side_by_side_without_crosstalk(test_node) -> N
         assert spin_until(test_node, lambda: all(c.service_is_ready() for c in resumes) and all(
             test_node.count_subscribers(f'{ns}/cmd_vel') >= 1 for ns in commands), 40.0)
         drive(test_node, publishers, [(False, c) for c in commands.values()], list(odoms.values()), 0.5)
-        futures = [c.call_async(Trigger.Request()) for c in resumes]
-        assert spin_until(test_node, lambda: all(f.done() for f in futures), 10.0)
+        for client in resumes:
+            assert call_until_answered(test_node, lambda: client.call_async(Trigger.Request())) is not None
         sim_seconds = lambda o: o.messages[-1].header.stamp.sec if len(o) else 0  # noqa: E731
         while not all(sim_seconds(o) >= DRIVE_SECONDS for o in odoms.values()):
             drive(test_node, publishers, [(False, c) for c in commands.values()], list(odoms.values()), 0.2)

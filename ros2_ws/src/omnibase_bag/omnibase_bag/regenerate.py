@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from omnibase_ros.processes import NodeProcess
+from omnibase_ros.spinning import call_until_answered, spin_until
 
 from .errors import BagError
 from .reader import BagReader
@@ -37,19 +38,9 @@ PUBLISH_RATE = 100  # Hz: the simulator's state rate, the control period in lock
 _ATTEMPTS = 5
 _TIMEOUT = 120.0  # s of wall time for discovery and for one scenario
 _CALL_ATTEMPTS = 5
-_CALL_TIMEOUT = 5.0  # s for one parameter service call
+_CALL_TIMEOUT = 5.0  # s for one service call
 _SETTLE = 3.0  # s for the recorder, the controller and the player to match the simulator's endpoints
 SIMULATOR_TOPICS = ('/clock', '/odom', '/energy', '/rolling_forces', '/joint_states')
-
-
-def _spin_until(node: Any, predicate: Callable[[], bool], timeout: float = _TIMEOUT) -> bool:
-    import rclpy
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        rclpy.spin_once(node, timeout_sec=0.02)
-    return predicate()
 
 
 def _subscribed(node: Any, subscriber: str, topics: Iterable[str]) -> bool:
@@ -58,23 +49,17 @@ def _subscribed(node: Any, subscriber: str, topics: Iterable[str]) -> bool:
 
 
 def _parameters(node: Any, target: str) -> dict[str, Any]:
-    """Every parameter of the node ``target`` (fully qualified name), over its parameter services.
-
-    A call is repeated when its answer does not come: a service's response can be lost while the
-    response topic is still being matched, although the service is ready.
-    """
+    """Every parameter of the node ``target`` (fully qualified name), over its parameter services."""
     from rclpy.parameter import parameter_value_to_python
     from rclpy.parameter_client import AsyncParameterClient
     client = AsyncParameterClient(node, target)
     if not client.wait_for_services(timeout_sec=_TIMEOUT):
         raise BagError(f'{target}: its parameter services did not appear')
 
-    def answer(call: Callable[[], Any]) -> Any:
-        for _ in range(_CALL_ATTEMPTS):
-            future = call()
-            if _spin_until(node, future.done, _CALL_TIMEOUT) and future.result() is not None:
-                return future.result()
-        raise BagError(f'{target}: its parameter services did not answer')
+    def answer(send: Callable[[], Any]) -> Any:
+        if (result := call_until_answered(node, send, _CALL_TIMEOUT, _CALL_ATTEMPTS)) is None:
+            raise BagError(f'{target}: its parameter services did not answer')
+        return result
 
     names = [name for name in answer(client.list_parameters).result.names if not name.startswith('qos_overrides')]
     values = answer(lambda: client.get_parameters(names)).values
@@ -108,9 +93,9 @@ def _resume(node: Any, simulator: NodeProcess) -> None:
     client = node.create_client(Trigger, '/resume')
     try:
         _require(client.wait_for_service(timeout_sec=_TIMEOUT), 'the simulator has no resume service', simulator)
-        future = client.call_async(Trigger.Request())
-        _require(_spin_until(node, future.done, _CALL_TIMEOUT * _CALL_ATTEMPTS) and future.result().success,
-                 'the simulator did not resume', simulator)
+        response = call_until_answered(node, lambda: client.call_async(Trigger.Request()), _CALL_TIMEOUT,
+                                       _CALL_ATTEMPTS)
+        _require(response is not None and response.success, 'the simulator did not resume', simulator)
     finally:
         node.destroy_client(client)
 
@@ -127,18 +112,19 @@ def _run_once(node: Any, scenario: Path, output: Path) -> dict[str, dict[str, An
         'output': str(output), 'use_sim_time': True, 'compression': 'zstd'})
     started = [recorder]
     try:
-        _require(_spin_until(node, lambda: _subscribed(node, 'recorder', CONTRACT_TOPICS)),
+        _require(spin_until(node, lambda: _subscribed(node, 'recorder', CONTRACT_TOPICS), _TIMEOUT),
                  'the recorder did not subscribe to the contract topics', recorder)
         controller = NodeProcess('omnibase_control', 'controller', params={
             'lockstep': True, 'cmd_vel_type': 'twist_stamped'})
         started.append(controller)
-        _require(_spin_until(node, lambda: _subscribed(node, 'controller', ('/cmd_vel', '/joint_states', '/odom'))),
+        _require(spin_until(node, lambda: _subscribed(node, 'controller', ('/cmd_vel', '/joint_states', '/odom')),
+                            _TIMEOUT),
                  'the controller did not come up', controller)
         player = NodeProcess('omnibase_control', 'scenario_player', params={
             'scenario': str(scenario), 'lockstep': True, 'start_time': 0.0, 'rate': float(PUBLISH_RATE)})
         started.append(player)
-        _require(_spin_until(node, lambda: _subscribed(node, 'scenario_player', ('/clock',))
-                             and node.count_publishers('/cmd_vel')),
+        _require(spin_until(node, lambda: _subscribed(node, 'scenario_player', ('/clock',))
+                             and node.count_publishers('/cmd_vel'), _TIMEOUT),
                  'the scenario player did not come up', player)
         parameters = {'controller': _parameters(node, '/controller'),
                       'scenario_player': _parameters(node, '/scenario_player')}
@@ -146,7 +132,7 @@ def _run_once(node: Any, scenario: Path, output: Path) -> dict[str, dict[str, An
             'lockstep': True, 'real_time_factor': 1.0, 'publish_rate': PUBLISH_RATE, 'start_paused': True})
         started.append(simulator)
         parameters['simulator'] = _parameters(node, '/simulator')
-        _require(_spin_until(node, lambda: all(node.count_publishers(t) for t in SIMULATOR_TOPICS)),
+        _require(spin_until(node, lambda: all(node.count_publishers(t) for t in SIMULATOR_TOPICS), _TIMEOUT),
                  'the simulator did not come up', simulator)
         time.sleep(_SETTLE)
         _resume(node, simulator)

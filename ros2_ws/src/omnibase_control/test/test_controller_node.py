@@ -24,7 +24,7 @@ from omnibase_control.commands import VelocityCommand  # noqa: E402
 from omnibase_control.wheel_controller import WheelController  # noqa: E402
 from omnibase_model import BaseParameters, chassis_to_wheel_rates  # noqa: E402
 from omnibase_ros.conversions import time_from_ns  # noqa: E402
-from ros_harness import Collector, NodeProcess, spin_until  # noqa: E402
+from ros_harness import Collector, NodeProcess, call_until_answered, spin_until  # noqa: E402
 
 SECOND = 1_000_000_000
 
@@ -145,10 +145,11 @@ def test_stale_stamped_commands_are_dropped(test_node, controller, lockstep_plan
 def set_parameters(node, *parameters: Parameter):
     client = node.create_client(SetParameters, '/controller/set_parameters')
     assert client.wait_for_service(timeout_sec=20.0)
-    future = client.call_async(SetParameters.Request(parameters=[p.to_parameter_msg() for p in parameters]))
-    assert spin_until(node, future.done, 20.0)
+    request = SetParameters.Request(parameters=[p.to_parameter_msg() for p in parameters])
+    response = call_until_answered(node, lambda: client.call_async(request))
+    assert response is not None, 'set_parameters did not answer'
     node.destroy_client(client)
-    return future.result().results
+    return response.results
 
 
 def test_runtime_gain_change_is_validated_and_bumpless(test_node, controller, lockstep_plant, output_waiter) -> None:

@@ -6,6 +6,8 @@
   a last action (a zero command, a finalized file) and a one-line error instead of a traceback;
   ``shutdown_trigger`` for a node's own threads to end it.
 - :mod:`omnibase_ros.conversions`: yaw quaternions, stamps, finite-array checks.
+- :mod:`omnibase_ros.spinning`: spin until a condition holds; call an idempotent service again
+  when a request or its response is lost.
 - :mod:`omnibase_ros.processes`: start installed executables as `ros2 run` does, each in its
   own process group, and stop the whole group.
 """

@@ -24,6 +24,7 @@ from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 from omnibase_ros.processes import NodeProcess
+from omnibase_ros.spinning import call_until_answered, spin_until
 
 CONTROL_RATE = 200  # Hz: the controller's rate, and the simulator's publish rate in lockstep
 # Topics that must have both the controller and the recorder (or only the recorder) subscribed
@@ -64,11 +65,8 @@ def orchestrator() -> Iterator[Node]:
 
 
 def wait_for(node: Node, condition, timeout: float, what: str) -> None:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            raise TimeoutError(f'gave up waiting for {what} after {timeout:.0f} s')
-        rclpy.spin_once(node, timeout_sec=0.05)
+    if not spin_until(node, condition, timeout):
+        raise TimeoutError(f'gave up waiting for {what} after {timeout:.0f} s')
 
 
 def start_nodes(stack: ExitStack, args: argparse.Namespace, folder: Path) -> dict[str, NodeProcess]:
@@ -96,8 +94,8 @@ def drive(node: Node, processes: dict[str, NodeProcess], timeout: float) -> floa
                                for topic, count in WATCHED_TOPICS.items()), 30.0, 'the nodes to connect')
     resume = node.create_client(Trigger, 'resume')
     wait_for(node, lambda: resume.service_is_ready(), 30.0, 'the simulator')
-    future = resume.call_async(Trigger.Request())
-    wait_for(node, future.done, 10.0, 'the simulator to resume')
+    if call_until_answered(node, lambda: resume.call_async(Trigger.Request())) is None:
+        raise TimeoutError('the simulator did not answer its resume service')
     start = time.monotonic()
     player = processes['scenario_player']
     wait_for(node, lambda: not player.running(), timeout, 'the scenario to end')

@@ -8,7 +8,7 @@ from typing import Any
 
 import pytest
 
-from ros_harness import Collector, NodeProcess, spin_until
+from ros_harness import Collector, NodeProcess, call_until_answered, spin_until
 
 _names = itertools.count()
 
@@ -61,10 +61,16 @@ class SimClient:
         assert self.spin_until(lambda: self.torque_pub.get_subscription_count() > 0, timeout)
 
     def call(self, name: str, timeout: float = 30.0, **fields: Any) -> Any:
-        """Call service ``name`` with request ``fields``; return the response."""
-        future = self._services[name].call_async(self._types[name].Request(**fields))
-        assert self.spin_until(future.done, timeout), f'{name} did not answer'
-        return future.result()
+        """Call service ``name`` with request ``fields``; return the response.
+
+        The request is sent again when its answer is lost, except a step, which must not run twice.
+        """
+        request = self._types[name].Request(**fields)
+        attempts = 1 if name == 'step' else 4
+        response = call_until_answered(self.node, lambda: self._services[name].call_async(request),
+                                       timeout / attempts, attempts)
+        assert response is not None, f'{name} did not answer'
+        return response
 
     def message_at(self, collector: Collector, time_ns: int, timeout: float = 30.0) -> Any:
         """The message in ``collector`` stamped ``time_ns``, waiting for it."""
@@ -88,9 +94,10 @@ class SimClient:
     def set_parameters(self, **values: Any) -> list[Any]:
         from rclpy.parameter import Parameter
         assert self.parameters.wait_for_services(timeout_sec=30.0)
-        future = self.parameters.set_parameters([Parameter(k, value=v) for k, v in values.items()])
-        assert self.spin_until(future.done), 'set_parameters did not answer'
-        return future.result().results
+        parameters = [Parameter(k, value=v) for k, v in values.items()]
+        response = call_until_answered(self.node, lambda: self.parameters.set_parameters(parameters))
+        assert response is not None, 'set_parameters did not answer'
+        return response.results
 
 
 def _stamp_ns(msg: Any) -> int:
