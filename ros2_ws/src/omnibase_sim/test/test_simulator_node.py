@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from ros_harness import INSTALL, NodeProcess, spin_until
+from ros_harness import INSTALL, NodeProcess, call_until_answered, spin_until
 
 rclpy = pytest.importorskip('rclpy')
 from omnibase_model import (BaseParameters, MidpointIntegrator, chassis_to_world, newton_dynamics,  # noqa: E402
@@ -293,9 +293,11 @@ def test_the_installed_parameter_file_loads(simulator, tmp_path) -> None:
     changed.write_text(text.replace('    publish_rate: 100 ', '    publish_rate: 50  '))
     process, client = simulator(args=('--ros-args', '--params-file', str(changed)))
     client.wait_for_services()
-    future = client.parameters.get_parameters(['publish_rate', 'wheel_inertia'])
-    assert client.spin_until(future.done)
-    assert [future.result().values[0].integer_value, future.result().values[1].double_value] == [50, 3.0e-4]
+    assert client.parameters.wait_for_services(timeout_sec=30.0)
+    names = ['publish_rate', 'wheel_inertia']
+    response = call_until_answered(client.node, lambda: client.parameters.get_parameters(names))
+    assert response is not None, 'get_parameters did not answer'
+    assert [response.values[0].integer_value, response.values[1].double_value] == [50, 3.0e-4]
     assert client.spin_until(lambda: len(client.odom) > 2)
 
 
