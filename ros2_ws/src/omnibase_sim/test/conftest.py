@@ -32,11 +32,13 @@ class SimClient:
         keep_all = QoSProfile(depth=10_000)  # reliable; the test reads every message
         self.odom, self.joints, self.energy, self.clock = Collector(), Collector(), Collector(), Collector()
         self.rolling = Collector()
-        node.create_subscription(Odometry, f'/{namespace}/odom', self.odom, keep_all)
-        node.create_subscription(JointState, f'/{namespace}/joint_states', self.joints, keep_all)
-        node.create_subscription(EnergyState, f'/{namespace}/energy', self.energy, keep_all)
-        node.create_subscription(RollingForces, f'/{namespace}/rolling_forces', self.rolling, keep_all)
-        node.create_subscription(Clock, '/clock', self.clock, keep_all)
+        self._subscriptions = [
+            node.create_subscription(Odometry, f'/{namespace}/odom', self.odom, keep_all),
+            node.create_subscription(JointState, f'/{namespace}/joint_states', self.joints, keep_all),
+            node.create_subscription(EnergyState, f'/{namespace}/energy', self.energy, keep_all),
+            node.create_subscription(RollingForces, f'/{namespace}/rolling_forces', self.rolling, keep_all),
+            node.create_subscription(Clock, '/clock', self.clock, keep_all),
+        ]
         self.torque_pub = node.create_publisher(WheelTorqueCommand, f'/{namespace}/wheel_torque_cmd', 10)
         self.disturbance_pub = node.create_publisher(WrenchStamped, f'/{namespace}/disturbance', 10)
         self._services = {
@@ -53,8 +55,21 @@ class SimClient:
         return spin_until(self.node, predicate, timeout)
 
     def wait_for_services(self, timeout: float = 30.0) -> None:
+        """Until the simulator's services are ready and its publishers matched to our subscriptions.
+
+        A stepped simulator publishes only when stepped, and a publisher that has not yet matched a
+        subscription never sends it what it published before.  A ready client and a publisher count
+        show only our side's matches.  The simulator's side: an answer to a parameter call reached
+        our response reader, so the simulator had matched it, and with it every subscription this
+        node announced before it (endpoint announcements arrive in order).
+        """
         assert self.spin_until(lambda: all(c.service_is_ready() for c in self._services.values()), timeout), \
             'simulator services did not appear'
+        assert self.spin_until(lambda: all(s.get_publisher_count() for s in self._subscriptions), timeout), \
+            'the simulator does not publish all its state topics'
+        assert self.parameters.wait_for_services(timeout_sec=timeout), 'no simulator parameter services'
+        assert call_until_answered(self.node, self.parameters.list_parameters) is not None, \
+            'the simulator did not answer a parameter call'
 
     def wait_for_command_link(self, timeout: float = 30.0) -> None:
         """Until our torque publisher is matched by the simulator's subscription."""
