@@ -31,11 +31,17 @@ def _full_name(namespace: str, topic: str) -> str:
     return topic if topic.startswith('/') else f'{namespace}/{topic}'
 
 
-def _recorder_subscribed(node: Any, namespace: str, topics: list[str]) -> bool:
+def _recorder_subscribed(node: Any, namespace: str, publishers: dict[str, Any]) -> bool:
+    """The recorder subscribes to each topic, and each of our publishers has matched it.
+
+    The graph shows the recorder's subscriptions; a publisher sends only to the subscriptions it
+    has matched, which may come later.
+    """
     def has_recorder(topic: str) -> bool:
         return any(info.node_name == 'recorder' and info.node_namespace == namespace
                    for info in node.get_subscriptions_info_by_topic(topic))
-    return all(has_recorder(_full_name(namespace, topic)) for topic in topics)
+    return all(has_recorder(_full_name(namespace, topic)) and publisher.get_subscription_count()
+               for topic, publisher in publishers.items())
 
 
 def _publish_all(node: Any, namespace: str, late_topic: str, rng: random.Random,
@@ -46,11 +52,12 @@ def _publish_all(node: Any, namespace: str, late_topic: str, rng: random.Random,
     qos = QoSProfile(depth=1000)  # reliable; this test is about fidelity, not about small queues
     publishers = {topic: node.create_publisher(message_type(t), _full_name(namespace, topic), qos)
                   for topic, t in SUITE_TOPICS.items() if topic != late_topic}
-    assert spin_until(node, lambda: _recorder_subscribed(node, namespace, list(publishers)), 30.0), \
+    assert spin_until(node, lambda: _recorder_subscribed(node, namespace, publishers), 30.0), \
         recorder.output()
     publishers[late_topic] = node.create_publisher(message_type(SUITE_TOPICS[late_topic]),
                                                    _full_name(namespace, late_topic), qos)
-    assert spin_until(node, lambda: _recorder_subscribed(node, namespace, [late_topic]), 30.0), \
+    late = {late_topic: publishers[late_topic]}
+    assert spin_until(node, lambda: _recorder_subscribed(node, namespace, late), 30.0), \
         'a topic that appeared after the start was not picked up'
     sent: dict[str, list[Any]] = {topic: [] for topic in publishers}
     for _ in range(PER_TOPIC):
@@ -144,7 +151,7 @@ def test_log_times_follow_the_sim_clock(test_node, tmp_path: Path) -> None:
     joint_pub = test_node.create_publisher(JointState, f'{namespace}/joint_states', 100)
     clock_times = [100 * 10**9 + k * 10**6 for k in range(200)]
     try:
-        assert spin_until(test_node, lambda: _recorder_subscribed(test_node, namespace, ['joint_states'])
+        assert spin_until(test_node, lambda: _recorder_subscribed(test_node, namespace, {'joint_states': joint_pub})
                           and clock_pub.get_subscription_count() > 0, 30.0), recorder.output()
         for k, t in enumerate(clock_times):
             clock_pub.publish(Clock(clock=_time(t)))

@@ -103,7 +103,7 @@ def test_timeout_brakes_and_nan_inf_are_ignored(test_node, controller, lockstep_
     publisher = test_node.create_publisher(Twist, 'cmd_vel', 10)
     plant = lockstep_plant()
     plant.wait_for_controller()
-    spin_until(test_node, lambda: test_node.count_subscribers('cmd_vel') > 0)
+    assert spin_until(test_node, lambda: publisher.get_subscription_count() > 0), 'cmd_vel is not matched'
 
     def bad_values_after_a_good_one(t: int) -> None:
         if t == 0:
