@@ -245,11 +245,4 @@ def main(args: list[str] | None = None) -> int:
     argv = sys.argv if args is None else args
     positional = remove_ros_args(argv)[1:]
     overrides = [Parameter('bag', value=positional[0])] if positional else []
-    nodes: list[Replay] = []
-
-    def make() -> Replay:
-        nodes.append(Replay(parameter_overrides=overrides))
-        return nodes[-1]
-
-    code = run_node(make, argv)
-    return code or (nodes[0].exit_code if nodes else 0)
+    return run_node(lambda: Replay(parameter_overrides=overrides), argv)

@@ -56,7 +56,8 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -
     message, so SIGINT and SIGTERM raise KeyboardInterrupt here instead, and the context is shut
     down after ``on_shutdown()``; the executor wakes every ``SIGNAL_CHECK_PERIOD`` so that Python
     sees the signal even on an idle node.  A ValueError while the node is built (an invalid parameter) is
-    logged as one line and gives exit code 2.
+    logged as one line and gives exit code 2; otherwise the code is the node's ``exit_code``
+    attribute (a failure it logged itself), 0 when it has none.
     """
     rclpy.init(args=list(args) if args is not None else None,
                signal_handler_options=SignalHandlerOptions.NO)
@@ -81,4 +82,4 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -
                 on_shutdown()
             node.destroy_node()
         rclpy.try_shutdown()
-    return code
+    return code or getattr(node, 'exit_code', 0)

@@ -36,6 +36,8 @@ class Pacer:
         """Steps run with a deadline (factor > 0)."""
         self.late_steps = 0
         """Of those, the steps that missed their slot."""
+        self.wakeup = False
+        """Whether the step last let run by :meth:`wait` is the first of its wake-up."""
         self.factor = factor
 
     @property
@@ -57,11 +59,13 @@ class Pacer:
 
     def wait(self) -> bool | None:
         """Sleep until the next step may run; return whether it is late, None when interrupted."""
+        self.wakeup = self._batch_left == 0
         if self._period_ns == 0.0:
             os.sched_yield()  # unpaced: still let the node's other threads take the interpreter lock
+            self._batch_left = (self.steps_per_wakeup if self.wakeup else self._batch_left) - 1
             return False
         due_ns = self._anchor_ns + round(self._index * self._period_ns)
-        if self._batch_left == 0:
+        if self.wakeup:
             remaining_ns = due_ns - self._clock()
             if remaining_ns > 0 and self._sleep(remaining_ns / 1e9):
                 return None

@@ -91,6 +91,8 @@ class SimulatorNode(Node):
         self._lock = threading.Condition()
         self._wake = threading.Event()
         self._paused = p['start_paused']
+        self._started = False  # whether the initial /clock and state went out
+        self.exit_code = 0
         self._stopping = False
         self._answered_ns: int | None = None  # header.stamp of the last valid command (lockstep)
         self._thread_priority = p['thread_priority']
@@ -137,14 +139,14 @@ class SimulatorNode(Node):
             if self._stopping or (self._lockstep and not self._wait_for_peers()):
                 return
             with self._lock:
-                self._clock_pub.publish(clock_bytes(self._sim.time_ns))
-                self._publish_state()
+                self._publish_initial_state()
             self._pacer.restart()
             while self._next_step():
                 pass
         except Exception:  # noqa: BLE001 - the thread must not die silently
             if self.context.ok() and not self._stopping:
                 self.get_logger().fatal(f'physics thread failed; shutting down\n{traceback.format_exc()}')
+                self.exit_code = 1
                 self._shut_down()
 
     def _wait_for_peers(self) -> bool:
@@ -174,7 +176,7 @@ class SimulatorNode(Node):
             boundary = self._sim.steps % self._period_steps == 0
             if self._paused or self._stopping or (self._lockstep and boundary and not self._await_answer()):
                 return not self._stopping
-            self._advance(latch=boundary or not self._lockstep)
+            self._advance(latch=boundary or not self._lockstep, take_commands=self._pacer.wakeup)
         return True
 
     def _schedule(self) -> None:
@@ -216,11 +218,15 @@ class SimulatorNode(Node):
         for msg, _ in taken_messages(self._command_sub):
             self._on_torque_command(msg)
 
-    def _advance(self, latch: bool) -> None:
-        """One physics step (lock held): apply pending inputs, integrate, publish /clock and the state."""
+    def _advance(self, latch: bool, take_commands: bool) -> None:
+        """One physics step (lock held): apply pending inputs, integrate, publish /clock and the state.
+
+        Running free, the commands that arrived are taken when ``take_commands`` (once per wake-up
+        of the pacer, and at the start of each step call).
+        """
         sim = self._sim
-        if not self._lockstep and sim.steps % self._pacer.steps_per_wakeup == 0:
-            self._take_commands()  # every steps_per_wakeup steps: about once per wake-up
+        if take_commands and not self._lockstep:
+            self._take_commands()
         if latch:
             sim.latch()
         if sim.step():
@@ -228,6 +234,13 @@ class SimulatorNode(Node):
                 f'no wheel_torque_cmd for more than command_timeout = {sim.command_timeout} s: zero torque')
         self._clock_pub.publish(clock_bytes(sim.time_ns))
         if sim.steps % self._period_steps == 0:
+            self._publish_state()
+
+    def _publish_initial_state(self) -> None:
+        """/clock and the state at the start time, once: on the first resume or the first step call."""
+        if not self._started:
+            self._started = True
+            self._clock_pub.publish(clock_bytes(self._sim.time_ns))
             self._publish_state()
 
     def _publish_state(self) -> None:
@@ -320,8 +333,10 @@ class SimulatorNode(Node):
                 response.success = False
                 response.message = f'refused: at most {MAX_STEPS_PER_CALL} steps per call'
             else:
-                for _ in range(request.steps):
-                    self._advance(latch=not self._lockstep or self._sim.steps % self._period_steps == 0)
+                self._publish_initial_state()
+                for k in range(request.steps):
+                    self._advance(latch=not self._lockstep or self._sim.steps % self._period_steps == 0,
+                                  take_commands=k == 0)
                 response.success = True
                 response.message = f'stepped {request.steps}, t = {self._sim.time_ns / NS_PER_S:.6f} s'
             response.step_count = self._sim.steps_since_reset

@@ -80,6 +80,19 @@ def test_a_stall_inside_a_wakeup_makes_the_steps_that_missed_their_slots_late() 
     assert late == [True, True, False] and pacer.late_steps == 2
 
 
+def test_the_first_step_of_each_wakeup_is_flagged_paced_unpaced_and_after_a_restart() -> None:
+    for factor in (1.0, 0.0):
+        clock = FakeClock()
+        pacer = Pacer(1 * MS, factor, clock.sleep, clock, steps_per_wakeup=3)
+        flags = []
+        for k in range(7):
+            if k == 5:
+                pacer.restart()  # a pause or a lockstep wait starts a new wake-up
+            pacer.wait()
+            flags.append(pacer.wakeup)
+        assert flags == [True, False, False, True, False, True, False], factor
+
+
 def test_factor_zero_never_sleeps_and_is_never_late() -> None:
     clock = FakeClock()
     pacer = _pacer(0.0, clock)

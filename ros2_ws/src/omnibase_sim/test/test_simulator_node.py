@@ -16,6 +16,7 @@ rclpy = pytest.importorskip('rclpy')
 from omnibase_model import (BaseParameters, MidpointIntegrator, chassis_to_world, newton_dynamics,  # noqa: E402
                             world_to_chassis)
 from omnibase_ros.conversions import quaternion_to_yaw, time_to_ns  # noqa: E402
+from rclpy.duration import Duration  # noqa: E402
 
 MS = 1_000_000
 
@@ -185,6 +186,31 @@ def _step_until(client, predicate, rate: int, limit: int = 200) -> int:
         if predicate(client.message_at(client.joints, time_ns)):
             return time_ns
     raise AssertionError('the condition never held')
+
+
+def test_each_step_call_applies_the_torque_that_arrived_before_it(simulator) -> None:
+    process, client = simulator(start_paused=True, physics_rate=100, publish_rate=100, steps_per_wakeup=10)
+    client.wait_for_services()
+    client.wait_for_command_link()
+    client.step(3)  # not a multiple of steps_per_wakeup
+    client.publish_torque([0.1, -0.2, 0.3])
+    assert client.torque_pub.wait_for_all_acked(Duration(seconds=10.0)), 'the simulator did not take the command'
+    client.step(1)
+    assert list(client.message_at(client.joints, 40 * MS).effort) == [0.1, -0.2, 0.3]
+
+
+def test_steps_before_the_first_resume_start_from_t0_without_repeats(simulator) -> None:
+    process, client = simulator(start_paused=True, physics_rate=100, publish_rate=100)
+    client.wait_for_services()
+    client.step(3)
+    client.message_at(client.joints, 30 * MS)
+    client.call('resume')
+    assert client.spin_until(lambda: len(client.clock) >= 10)
+    client.call('pause')
+    clock = [time_to_ns(m.clock) for m in client.clock.messages]
+    joints = [time_to_ns(m.header.stamp) for m in client.joints.messages]
+    assert clock[:4] == joints[:4] == [0, 10 * MS, 20 * MS, 30 * MS]
+    assert all(b - a == 10 * MS for a, b in zip(clock, clock[1:])), clock
 
 
 def test_command_timeout_falls_back_to_zero_torque_with_one_warning(simulator) -> None:
