@@ -83,8 +83,8 @@ ALL = {'odom', 'cmd_vel', 'energy', 'controller_state', 'rolling_forces', 'wheel
        'chatter'}
 
 
-def _analyze(bag: Path, output: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([str(executable('omnibase_bag', 'analyze')), str(bag), '-o', str(output)],
+def _analyze(bag: Path, output: Path, *options: str) -> subprocess.CompletedProcess:
+    return subprocess.run([str(executable('omnibase_bag', 'analyze')), str(bag), '-o', str(output), *options],
                           capture_output=True, text=True, timeout=120)
 
 
@@ -112,6 +112,15 @@ def test_metrics_and_figures_of_a_complete_run(tmp_path: Path) -> None:
     for name in ('path', 'velocity', 'torques', 'energy', 'lyapunov', 'rolling_forces'):
         png = Path(metrics['figures'][name])
         assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and png.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize('namespace', ['robot', '/robot', '/robot/'])
+def test_a_namespace_is_found_with_or_without_its_slashes(tmp_path: Path, namespace: str) -> None:
+    _write_run(tmp_path / 'run', {'odom', 'cmd_vel'})
+    result = _analyze(tmp_path / 'run', tmp_path / 'out', '--namespace', namespace)
+    assert result.returncode == 0, result.stderr
+    metrics = json.loads((tmp_path / 'out' / 'metrics.json').read_text())
+    assert metrics['velocity_tracking']['samples'] == N
 
 
 def test_missing_topics_are_named_and_their_parts_skipped(tmp_path: Path) -> None:

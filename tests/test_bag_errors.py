@@ -29,6 +29,11 @@ def _small_bag(directory: Path) -> Path:
 
 
 def _make(kind: str, directory: Path) -> Path:
+    if kind == 'bad-metadata':
+        bag_dir = directory / kind
+        bag_dir.mkdir()
+        (bag_dir / 'metadata.yaml').write_text('rosbag2_bagfile_information:\n  relative_file_paths: 5\n')
+        return bag_dir
     path = directory / f'{kind}.mcap'
     if kind == 'missing':
         return path
@@ -55,7 +60,7 @@ def _make(kind: str, directory: Path) -> Path:
     return path
 
 
-KINDS = ['missing', 'empty', 'text', 'not-ros2', 'truncated', 'corrupt']
+KINDS = ['missing', 'empty', 'text', 'not-ros2', 'truncated', 'corrupt', 'bad-metadata']
 
 
 def _assert_one_line_error(result: subprocess.CompletedProcess, path: Path) -> None:
@@ -83,6 +88,23 @@ def test_replay_refuses_bad_files(tmp_path: Path, kind: str) -> None:
     _assert_one_line_error(result, path)
 
 
+@pytest.mark.parametrize('kind', ['missing', 'empty', 'text'])
+def test_repair_of_a_file_with_nothing_readable_fails_and_creates_nothing(tmp_path: Path, kind: str) -> None:
+    path = _make(kind, tmp_path)
+    result = subprocess.run([str(executable('omnibase_bag', 'repair')), str(path), '-o', str(tmp_path / 'out')],
+                            capture_output=True, text=True, timeout=120)
+    _assert_one_line_error(result, path)
+    assert not (tmp_path / 'out').exists()
+
+
+def test_analyze_refuses_joint_states_without_a_value_per_wheel(tmp_path: Path) -> None:
+    path = _small_bag(tmp_path / 'other_robot')  # one joint, no velocity, no effort
+    result = subprocess.run([str(executable('omnibase_bag', 'analyze')), str(path), '-o', str(tmp_path / 'out')],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode != 0 and 'Traceback' not in result.stderr, result.stderr
+    assert '/joint_states: position does not hold one value per wheel' in result.stderr, result.stderr
+
+
 def test_recorder_refuses_an_unwritable_or_existing_output(tmp_path: Path) -> None:
     (tmp_path / 'a_file').write_text('')
     (tmp_path / 'taken').mkdir()
@@ -92,6 +114,15 @@ def test_recorder_refuses_an_unwritable_or_existing_output(tmp_path: Path) -> No
         assert result.returncode == 2, result.stderr
         assert 'Traceback' not in result.stderr
         assert [line for line in result.stderr.splitlines() if words in line], result.stderr
+
+
+@pytest.mark.parametrize('name', ['1bad', '/a//b'])
+def test_recorder_refuses_an_invalid_topic_name(tmp_path: Path, name: str) -> None:
+    result = subprocess.run([str(executable('omnibase_bag', 'recorder')), '--ros-args', '-p',
+                             f'output:={tmp_path / "run"}', '-p', f'topics:={name}'],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and 'Traceback' not in result.stderr, result.stderr
+    assert [line for line in result.stderr.splitlines() if 'is not a valid topic name' in line], result.stderr
 
 
 def test_recorder_on_a_full_disk_says_so_and_keeps_what_was_written(test_node, tmp_path: Path) -> None:

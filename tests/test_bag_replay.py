@@ -180,3 +180,10 @@ def test_lockstep_refuses_unstamped_topics(test_node, bag) -> None:
     replay = _replay(bag_dir, topics=f'{namespace}/twist', lockstep=True)
     code, output = _wait_exit(test_node, replay)
     assert code == 2 and 'needs stamped messages' in output, output
+
+
+def test_a_start_offset_past_the_end_is_refused_also_when_looping(test_node, bag) -> None:
+    bag_dir, namespace = bag
+    replay = _replay(bag_dir, start_offset=1000.0, loop=True)
+    code, output = _wait_exit(test_node, replay)
+    assert code == 2 and 'is past the end of the bag' in output and 'Traceback' not in output, output

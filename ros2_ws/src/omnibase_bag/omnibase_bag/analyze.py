@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -48,10 +49,21 @@ def analyze(bag_path: str | Path, output: str | Path, namespace: str | None = No
         metrics = run_metrics(run, log_times)
         metrics['bag'] = str(bag.path)
         metrics['figures'] = write_figures(run, output)
-        (output / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n')
+        (output / 'metrics.json').write_text(json.dumps(_finite(metrics), indent=2, allow_nan=False) + '\n')
     except OSError as error:
         raise BagError(f'{output}: cannot write the analysis: {error.strerror or error}') from None
     return metrics
+
+
+def _finite(value: Any) -> Any:
+    """``value`` with every NaN or infinity replaced by None, so that the JSON stays standard."""
+    if isinstance(value, dict):
+        return {key: _finite(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(item) for item in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -61,7 +61,7 @@ def _torques(run: RunSeries, t0: float, figure) -> None:
     curves = []
     if command is not None:
         curves.append((command.t - t0, command['torque'], 'commanded', True))
-    if joints is not None:
+    if joints is not None and 'effort' in joints.values:
         curves.append((joints.t - t0, joints['effort'], 'applied (joint_states effort)', False))
     _stacked(figure, 'Wheel torques', [f'{wheel} (N m)' for wheel in _WHEELS], curves)
 

@@ -66,8 +66,8 @@ def _aligned(series: Series, times: NDArray[np.int64], name: str) -> NDArray[np.
 def replay_model(run: RunSeries, params: BaseParameters, physics_rate: int, publish_rate: int) -> ModelReplay:
     """Integrate the recorded applied torques from the first recorded state (a run without disturbance)."""
     odom, joints = run.get('odom'), run.get('joint_states')
-    if odom is None or joints is None:
-        raise BagError('the model replay needs odom and joint_states')
+    if odom is None or joints is None or not {'position', 'effort'} <= joints.values.keys():
+        raise BagError('the model replay needs odom and joint_states with positions and efforts')
     rows = _aligned(joints, odom.stamp_ns, 'odom')
     steps = physics_rate // publish_rate
     integrator = MidpointIntegrator(params, 1.0 / physics_rate)
@@ -95,8 +95,9 @@ def replay_pid(run: RunSeries, gains: PidGains, torque_limit: float, anti_windup
                derivative_time_constant: float, first_dt: float) -> PidReplay:
     """The PID law on the recorded references and measured rates; dt from the stamps after the first."""
     state, joints, commands = run.get('controller_state'), run.get('joint_states'), run.get('wheel_torque_cmd')
-    if state is None or joints is None or commands is None:
-        raise BagError('the control-law replay needs controller_state, joint_states and wheel_torque_cmd')
+    if state is None or joints is None or commands is None or 'velocity' not in joints.values:
+        raise BagError('the control-law replay needs controller_state, joint_states with velocities and '
+                       'wheel_torque_cmd')
     measured_rows = _aligned(joints, state.stamp_ns, 'controller_state')
     command_rows = _aligned(commands, state.stamp_ns, 'controller_state')
     pid = WheelVelocityPid(gains, torque_limit=torque_limit, anti_windup=anti_windup,

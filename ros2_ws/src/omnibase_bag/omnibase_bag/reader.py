@@ -12,7 +12,7 @@ import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
+from typing import BinaryIO, NamedTuple
 
 import yaml
 from mcap.exceptions import EndOfFile, McapError
@@ -27,7 +27,7 @@ from .metadata import METADATA_FILE, METADATA_RECORD
 __all__ = ['BagMessage', 'BagReader', 'TopicSummary', 'find_mcap_file', 'salvage']
 
 _MAGIC = b'\x89MCAP0\r\n'
-_SCHEMA_ENCODINGS = ('ros2msg', 'ros2idl', '')
+_SCHEMA_ENCODINGS = ('ros2msg', 'ros2idl', 'unknown', '')  # rosbag2 writes 'unknown' for a type it cannot name
 _RECORD_SIZE_LIMIT = 1 << 31
 
 
@@ -80,6 +80,8 @@ def find_mcap_file(path: str | Path) -> Path:
             files = yaml.safe_load(metadata.read_text())['rosbag2_bagfile_information']['relative_file_paths']
         except (yaml.YAMLError, OSError, TypeError, KeyError) as error:
             raise BagError(f'{metadata}: not a rosbag2 metadata file ({_describe(error)})') from None
+        if not isinstance(files, list) or not all(isinstance(name, str) for name in files):
+            raise BagError(f'{metadata}: relative_file_paths is not a list of file names')
         if len(files) != 1:
             raise BagError(f'{path}: a bag split into {len(files)} files is not supported')
         return path / Path(files[0]).name
@@ -87,6 +89,13 @@ def find_mcap_file(path: str | Path) -> Path:
     if len(candidates) != 1:
         raise BagError(f'{path}: expected one .mcap file in the directory, found {len(candidates)}')
     return candidates[0]
+
+
+def _open(path: Path) -> BinaryIO:
+    try:
+        return open(path, 'rb')
+    except OSError as error:
+        raise BagError(f'{path}: cannot read ({error.strerror or error})') from None
 
 
 class BagReader:
@@ -108,17 +117,18 @@ class BagReader:
         self.end_time = scan.end_time
         self.metadata = scan.rosbag2_metadata
 
-    def messages(self, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
-        """The messages of ``topics`` (all when None), in log-time order."""
+    def messages(self, topics: Iterable[str] | None = None, start_time: int | None = None) -> Iterator[BagMessage]:
+        """The messages of ``topics`` (all when None) logged at ``start_time`` or later, in log-time order."""
         wanted = None if topics is None else list(topics)
-        try:
-            with open(self.path, 'rb') as stream:
+        with _open(self.path) as stream:
+            try:
                 reader = SeekingReader(stream, validate_crcs=True, record_size_limit=_RECORD_SIZE_LIMIT)
-                for schema, channel, message in reader.iter_messages(topics=wanted, log_time_order=True):
+                for schema, channel, message in reader.iter_messages(topics=wanted, start_time=start_time,
+                                                                     log_time_order=True):
                     yield BagMessage(channel.topic, schema.name if schema else '', message.log_time,
                                      message.publish_time, message.data)
-        except _READ_ERRORS + (OSError,) as error:
-            raise BagError(f'{self.path}: corrupt MCAP file ({_describe(error)})') from None
+            except _READ_ERRORS + (OSError,) as error:
+                raise BagError(f'{self.path}: corrupt MCAP file ({_describe(error)})') from None
 
 
 class _Scan:
@@ -131,7 +141,7 @@ class _Scan:
         self.start_time: int | None = None
         self.end_time: int | None = None
         self.rosbag2_metadata: dict | None = None
-        with open(path, 'rb') as stream:
+        with _open(path) as stream:
             if stream.read(len(_MAGIC)) != _MAGIC:
                 raise BagError(f'{path}: not an MCAP file')
             stream.seek(0)
@@ -182,7 +192,7 @@ def salvage(path: str | Path) -> Iterator[tuple[Schema | None, Channel, Message]
     path = Path(path)
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
-    with open(path, 'rb') as stream:
+    with _open(path) as stream:
         if stream.read(len(_MAGIC)) != _MAGIC:
             raise BagError(f'{path}: not an MCAP file')
         stream.seek(0)

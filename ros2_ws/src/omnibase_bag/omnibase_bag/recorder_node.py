@@ -22,7 +22,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
 from omnibase_ros.entry_point import run_node
-from omnibase_ros.parameters import ParameterSpec, declare_parameters
+from omnibase_ros.parameters import ParameterSpec, ParameterValueError, declare_parameters
 from omnibase_ros.polling import NeverExecuted, taken_messages
 
 from .background import BackgroundWriter
@@ -105,8 +105,7 @@ class Recorder(Node):
             if refused:
                 self.get_logger().info(f'middleware threads keep normal scheduling (SCHED_FIFO '
                                        f"{self.params['thread_priority']} refused: {refused})")
-        self._wanted = {self.resolve_topic_name(name) for name in re.split(r'[\s,]+', self.params['topics'])
-                        if name}
+        self._wanted = {self._resolve(name) for name in re.split(r'[\s,]+', self.params['topics']) if name}
         self._definitions = DefinitionSource()
         self._taps: dict[str, _TopicTap] = {}
         self._unknown_types: set[str] = set()
@@ -210,6 +209,14 @@ class Recorder(Node):
 
     def _clock_time(self, info: dict) -> int:
         return self.get_clock().now().nanoseconds
+
+    def _resolve(self, name: str) -> str:
+        """The fully qualified name of a ``topics`` entry; an invalid name is a ValueError."""
+        try:
+            return self.resolve_topic_name(name)
+        except RuntimeError as error:  # rclpy's RCLError
+            reason = str(error).removeprefix('failed to resolve name: ').split(', at ')[0]
+            raise ParameterValueError(f'topics: {name!r} is not a valid topic name ({reason})') from None
 
     def on_shutdown(self) -> None:
         """Record what the subscriptions still hold, then finish the bag."""

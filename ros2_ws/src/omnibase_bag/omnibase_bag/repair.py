@@ -8,6 +8,7 @@ copies those messages, with their schemas, channels and times, into a new finish
 from __future__ import annotations
 
 import argparse
+import itertools
 import sys
 from pathlib import Path
 
@@ -23,9 +24,13 @@ __all__ = ['main', 'repair']
 def repair(source: str | Path, output: str | Path) -> int:
     """Write the salvageable messages of ``source`` into the bag ``output``; return their count."""
     path = find_mcap_file(source)
+    records = salvage(path)
+    first = next(records, None)  # the source is checked before the output is created
+    if first is None:
+        raise BagError(f'{path}: no readable message')
     channels: dict[int, int] = {}
     with BagWriter(output) as bag:
-        for schema, channel, message in salvage(path):
+        for schema, channel, message in itertools.chain([first], records):
             if channel.id not in channels:
                 definition = (MessageDefinition(schema.encoding, schema.data.decode(errors='replace'))
                               if schema else MessageDefinition('', ''))

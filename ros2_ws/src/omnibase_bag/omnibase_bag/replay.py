@@ -16,7 +16,7 @@ import re
 import sys
 import threading
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 from rclpy.clock import Clock as RosClock
@@ -35,7 +35,7 @@ from omnibase_ros.parameters import ParameterSpec, declare_parameters
 from .errors import BagError
 from .message_types import decode, message_class
 from .qos import parse_profiles
-from .reader import BagMessage, BagReader
+from .reader import BagReader
 from .ros_qos import publisher_qos
 
 __all__ = ['REPLAY_PARAMETERS', 'Replay', 'due_time', 'main']
@@ -89,6 +89,10 @@ class Replay(Node):
             raise BagError(f"{self._bag.path}: no topic {', '.join(missing)} in the bag "
                            f"(it has {', '.join(sorted(self._bag.topics))})")
         names = chosen or sorted(self._bag.topics)
+        length = (self._bag.end_time - self._bag.start_time) * 1e-9
+        if self.params['start_offset'] > length:
+            raise BagError(f"{self._bag.path}: start_offset {self.params['start_offset']} s is past the end "
+                           f'of the bag ({length:.3f} s long)')
         if self.params['clock'] > 0 or self.params['lockstep']:
             names = [name for name in names if name != CLOCK_TOPIC]
         self._outputs = {name: self._publisher(name) for name in names}
@@ -161,7 +165,7 @@ class Replay(Node):
         return True
 
     def _play_once(self) -> bool:
-        """Play from the start offset to the end; False if stopped on the way.
+        """Play from the start offset to the end; False if stopped on the way or nothing was played.
 
         /clock ticks carry the bag time, never beyond the next message still to be published.
         """
@@ -170,7 +174,8 @@ class Replay(Node):
         rate = self.params['rate']
         period = 1.0 / self.params['clock'] if self._clock_output else None
         next_tick = origin_wall
-        for message in self._messages(origin_log):
+        played = False
+        for message in self._bag.messages(self._outputs, start_time=origin_log):
             due = due_time(message.log_time, origin_log, origin_wall, rate)
             while True:
                 now = time.monotonic()
@@ -183,10 +188,8 @@ class Replay(Node):
                 if self._stop.wait(min(due, next_tick) - now if period else due - now):
                     return False
             self._outputs[message.topic].publish(message.data)
-        return True
-
-    def _messages(self, start: int) -> Iterator[BagMessage]:
-        return (message for message in self._bag.messages(self._outputs) if message.log_time >= start)
+            played = True
+        return played
 
     def _finish(self) -> None:
         for publisher in self._outputs.values():

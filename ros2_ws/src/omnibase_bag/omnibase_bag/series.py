@@ -76,7 +76,7 @@ def find_topics(topics: Mapping[str, TopicSummary], namespace: str | None = None
     for name, types in CONTRACT_TOPICS.items():
         matches = [topic.name for topic in topics.values()
                    if topic.name.rsplit('/', 1)[-1] == name and topic.type in types
-                   and (namespace is None or topic.name == f"{namespace.rstrip('/')}/{name}")]
+                   and (namespace is None or topic.name == f"/{namespace.strip('/')}/{name}".replace('//', '/'))]
         if len(matches) > 1:
             raise BagError(f"several '{name}' topics ({', '.join(sorted(matches))}); choose a namespace")
         if matches:
@@ -102,6 +102,22 @@ def _series(topic: str, rows: list, values: dict[str, Array], stamped: bool = Tr
     return Series(topic, stamp_ns * 1e-9, log_ns * 1e-9, stamp_ns, values)
 
 
+def _per_wheel(topic: str, rows: list, fields: tuple[str, ...]) -> dict[str, Array]:
+    """The JointState ``fields`` as (n, 3) arrays; a field empty in every message is left out.
+
+    BagError when a field holds other than one value per wheel (3) in some message.
+    """
+    arrays = {}
+    for name in fields:
+        values = [list(getattr(msg, name)) for _, msg in rows]
+        if not any(values):
+            continue
+        if any(len(row) != 3 for row in values):
+            raise BagError(f'{topic}: {name} does not hold one value per wheel (3) in every message')
+        arrays[name] = np.array(values, dtype=float)
+    return arrays
+
+
 def _odom(topic: str, rows: list) -> Series:
     pose = [msg.pose.pose for _, msg in rows]
     twist = [msg.twist.twist for _, msg in rows]
@@ -125,11 +141,7 @@ def _torque(topic: str, rows: list) -> Series:
 
 
 def _joint_states(topic: str, rows: list) -> Series:
-    return _series(topic, rows, {
-        'position': np.array([list(msg.position) for _, msg in rows]),
-        'velocity': np.array([list(msg.velocity) for _, msg in rows]),
-        'effort': np.array([list(msg.effort) for _, msg in rows]),
-    })
+    return _series(topic, rows, _per_wheel(topic, rows, ('position', 'velocity', 'effort')))
 
 
 def _energy(topic: str, rows: list) -> Series:
