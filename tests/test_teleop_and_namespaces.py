@@ -97,12 +97,14 @@ def test_two_namespaced_bases_run_side_by_side_without_crosstalk(test_node) -> N
     bases = [process for namespace in commands for process in start_base(namespace, lockstep=True)]
     try:
         assert spin_until(test_node, lambda: all(c.service_is_ready() for c in resumes) and all(
-            test_node.count_subscribers(f'{ns}/cmd_vel') >= 1 for ns in commands), 40.0)
+            p.get_subscription_count() for p in publishers), 40.0)
         drive(test_node, publishers, [(False, c) for c in commands.values()], list(odoms.values()), 0.5)
         for client in resumes:
             assert call_until_answered(test_node, lambda: client.call_async(Trigger.Request())) is not None
         sim_seconds = lambda o: o.messages[-1].header.stamp.sec if len(o) else 0  # noqa: E731
+        deadline = time.monotonic() + 60.0
         while not all(sim_seconds(o) >= DRIVE_SECONDS for o in odoms.values()):
+            assert time.monotonic() < deadline, '\n'.join(process.output()[-1000:] for process in bases)
             drive(test_node, publishers, [(False, c) for c in commands.values()], list(odoms.values()), 0.2)
         for namespace, command in commands.items():
             np.testing.assert_allclose(settled_twist(odoms[namespace]), command, atol=2 * TOLERANCE)
