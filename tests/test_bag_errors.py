@@ -71,36 +71,29 @@ def _assert_one_line_error(result: subprocess.CompletedProcess, path: Path) -> N
     assert len(lines) == 1, text
 
 
-@pytest.mark.parametrize('kind', KINDS)
-def test_analyze_refuses_bad_files(tmp_path: Path, kind: str) -> None:
+def _run(tool: str, *args: object) -> subprocess.CompletedProcess:
+    return subprocess.run([str(executable('omnibase_bag', tool)), *map(str, args)],
+                          capture_output=True, text=True, timeout=120)
+
+
+# repair salvages what a truncated, corrupt or foreign MCAP file holds
+@pytest.mark.parametrize('tool, kind', [('analyze', kind) for kind in KINDS]
+                         + [('repair', kind) for kind in ('missing', 'empty', 'text', 'bad-metadata')])
+def test_analyze_and_repair_refuse_bad_files_and_create_nothing(tmp_path: Path, tool: str, kind: str) -> None:
     path = _make(kind, tmp_path)
-    result = subprocess.run([str(executable('omnibase_bag', 'analyze')), str(path), '-o', str(tmp_path / 'out')],
-                            capture_output=True, text=True, timeout=120)
-    _assert_one_line_error(result, path)
+    _assert_one_line_error(_run(tool, path, '-o', tmp_path / 'out'), path)
     assert not (tmp_path / 'out').exists()
 
 
 @pytest.mark.parametrize('kind', KINDS)
 def test_replay_refuses_bad_files(tmp_path: Path, kind: str) -> None:
     path = _make(kind, tmp_path)
-    result = subprocess.run([str(executable('omnibase_bag', 'replay')), str(path)],
-                            capture_output=True, text=True, timeout=120)
-    _assert_one_line_error(result, path)
-
-
-@pytest.mark.parametrize('kind', ['missing', 'empty', 'text'])
-def test_repair_of_a_file_with_nothing_readable_fails_and_creates_nothing(tmp_path: Path, kind: str) -> None:
-    path = _make(kind, tmp_path)
-    result = subprocess.run([str(executable('omnibase_bag', 'repair')), str(path), '-o', str(tmp_path / 'out')],
-                            capture_output=True, text=True, timeout=120)
-    _assert_one_line_error(result, path)
-    assert not (tmp_path / 'out').exists()
+    _assert_one_line_error(_run('replay', path), path)
 
 
 def test_analyze_refuses_joint_states_without_a_value_per_wheel(tmp_path: Path) -> None:
     path = _small_bag(tmp_path / 'other_robot')  # one joint, no velocity, no effort
-    result = subprocess.run([str(executable('omnibase_bag', 'analyze')), str(path), '-o', str(tmp_path / 'out')],
-                            capture_output=True, text=True, timeout=120)
+    result = _run('analyze', path, '-o', tmp_path / 'out')
     assert result.returncode != 0 and 'Traceback' not in result.stderr, result.stderr
     assert '/joint_states: position does not hold one value per wheel' in result.stderr, result.stderr
 
