@@ -86,12 +86,14 @@ def test_offline_control_law_reproduces_the_recorded_torques(bag: Path) -> None:
 
 @pytest.mark.parametrize('bag', BAGS, ids=[bag.name for bag in BAGS])
 def test_invariants_hold_along_the_recording(bag: Path) -> None:
-    from omnibase_bag.metrics import energy_residual
     from omnibase_model import chassis_to_wheel_rates, chassis_to_world, mass_matrix
     _, run, parameters = _load(bag)
     params = _base_parameters(parameters['simulator'])
     odom, energy, joints, state = (run.get(n) for n in ('odom', 'energy', 'joint_states', 'controller_state'))
-    assert np.max(np.abs(energy_residual(energy))) <= ENERGY_TOLERANCE  # passivity, Sec. III-D
+    hamiltonian, supplied, dissipated = (energy[name] for name in ('hamiltonian', 'supplied_energy',
+                                                                   'dissipated_energy'))
+    balance = (hamiltonian - hamiltonian[0]) - ((supplied - supplied[0]) - (dissipated - dissipated[0]))
+    assert np.max(np.abs(balance)) <= ENERGY_TOLERANCE  # passivity, Sec. III-D
     mass = mass_matrix(params)
     for k in range(len(odom)):
         qdot = chassis_to_world(odom['yaw'][k], odom['twist'][k])  # (1)

@@ -164,12 +164,13 @@ class Recorder(Node):
         return [from_rclpy(info.qos_profile) for info in self.get_publishers_info_by_topic(name)]
 
     def _subscribe(self, name: str, type_name: str) -> None:
+        if type_name in self._unknown_types:
+            return
         try:
             message_type = message_class(type_name)
         except LookupError:
-            if type_name not in self._unknown_types:
-                self._unknown_types.add(type_name)
-                self.get_logger().warning(f"cannot record '{name}': type {type_name} is not installed here")
+            self._unknown_types.add(type_name)
+            self.get_logger().warning(f"cannot record '{name}': type {type_name} is not installed here")
             return
         offers = self._offers(name)
         tap = _TopicTap(lambda: self._register(name, type_name), self._background.put, self._log_time,

@@ -31,6 +31,7 @@ from rosgraph_msgs.msg import Clock
 from omnibase_ros.conversions import time_from_ns, time_to_ns
 from omnibase_ros.entry_point import run_node, shutdown_trigger
 from omnibase_ros.parameters import ParameterSpec, declare_parameters
+from omnibase_ros.qos import STREAM_DEPTH
 
 from .errors import BagError
 from .message_types import decode, message_class
@@ -41,7 +42,6 @@ from .ros_qos import publisher_qos
 __all__ = ['REPLAY_PARAMETERS', 'Replay', 'due_time', 'main']
 
 CLOCK_TOPIC = '/clock'
-_DEPTH = 100  # history of the replay's publishers
 _ACK_TIMEOUT = Duration(seconds=5.0)
 _POLL = 0.05  # s between looks for subscribers
 
@@ -118,7 +118,7 @@ class Replay(Node):
             message_type = message_class(topic.type)
         except (ValueError, LookupError) as error:
             raise BagError(f'{self._bag.path}: cannot play {name}: {error}') from None
-        return self.create_publisher(message_type, name, publisher_qos(offers, _DEPTH))
+        return self.create_publisher(message_type, name, publisher_qos(offers, STREAM_DEPTH))
 
     def _announce(self) -> None:
         """Lockstep: the first recorded messages, once every output has a subscriber, before any /clock.
