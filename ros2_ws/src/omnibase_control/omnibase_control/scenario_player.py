@@ -51,7 +51,8 @@ PLAYER_PARAMETERS = (
     ParameterSpec('stamped', bool, True, 'publish TwistStamped (true) or Twist (false)', read_only=True),
     ParameterSpec('lockstep', bool, False, 'publish on /clock ticks at control-period times, stamped with them',
                   read_only=True),
-    ParameterSpec('start_time', float, -1.0, 'clock time (s) of scenario time 0; -1 = the first tick',
+    ParameterSpec('start_time', float, -1.0, 'clock time (s) of scenario time 0; -1 = the first tick '
+                  '(not in lockstep: the first tick with a cmd_vel subscriber)',
                   minimum=-1.0, read_only=True,
                   check=lambda value: None if value == -1.0 or value >= 0.0 else 'must be -1 or >= 0'),
     ParameterSpec('exit_when_done', bool, True, 'exit (code 0) after the final zero command; false: keep '
@@ -138,6 +139,8 @@ class ScenarioPlayer(Node):
         """Publish the command valid at clock time ``t`` (ns), stamped ``t``."""
         self._last_ns = t
         if self._start_ns is None:
+            if not self._lockstep and not self._publisher.get_subscription_count():
+                return  # nobody would hear the start of the scenario yet (discovery takes seconds)
             self._start_ns = t
         segment = self._scenario.segment_at((t - self._start_ns) * 1e-9)
         if segment is not None:

@@ -51,13 +51,15 @@ def test_lockstep_commands_at_control_period_ticks_stamped_with_them(test_node, 
     assert 'done' in player.log_path.read_text()
 
 
-def test_twist_on_the_wall_clock_ends_with_a_zero_command(test_node, tmp_path) -> None:
+def test_twist_on_the_wall_clock_waits_for_a_subscriber_and_ends_with_a_zero_command(test_node, tmp_path) -> None:
     path = tmp_path / 'half_second.yaml'
     path.write_text('segments: [{duration: 0.5, linear: [0.3, 0.0], angular: -0.2}]\n')
     received = Collector()
-    test_node.create_subscription(Twist, 'cmd_vel', received, 100)
     with NodeProcess('omnibase_control', 'scenario_player', params={
             'scenario': str(path), 'stamped': False, 'rate': 50.0}) as player:
+        assert spin_until(test_node, lambda: test_node.count_publishers('cmd_vel') > 0, 20.0)
+        spin_until(test_node, lambda: False, 1.0)  # longer than the scenario: it must not have started
+        test_node.create_subscription(Twist, 'cmd_vel', received, 100)
         assert spin_until(test_node, lambda: player.process.poll() is not None, 20.0)
         spin_until(test_node, lambda: False, 0.2)
         assert player.wait(1.0) == 0, player.output()
