@@ -5,6 +5,8 @@
 - :mod:`omnibase_ros.entry_point`: ``main()`` for a node: clean shutdown on SIGINT/SIGTERM with
   a last action (a zero command, a finalized file) and a one-line error instead of a traceback;
   ``shutdown_trigger`` for a node's own threads to end it.
+- :mod:`omnibase_ros.cdr`: the CDR layout of fixed-size messages as one ``struct`` each (the
+  simulator and the controller publish bytes they pack themselves).
 - :mod:`omnibase_ros.conversions`: yaw quaternions, stamps, finite-array checks.
 - :mod:`omnibase_ros.spinning`: spin until a condition holds; call an idempotent service again
   when a request or its response is lost.

@@ -10,7 +10,7 @@ import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
-from .cdr import ENCAPSULATION, CdrLayout
+from omnibase_ros.cdr import ENCAPSULATION, CdrLayout
 from .simulation import Snapshot
 
 __all__ = ['JOINT_NAMES', 'StateMessages', 'StatePayloads', 'clock_bytes', 'covariance_matrix']
