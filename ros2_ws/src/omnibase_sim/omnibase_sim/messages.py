@@ -1,7 +1,7 @@
 """The simulator's outgoing messages, serialised from a :class:`~omnibase_sim.simulation.Snapshot`.
 
 Frames follow REP 105 (``odom`` fixed, ``base_link`` chassis, both after ``frame_prefix``).
-Every message is packed here as CDR bytes (:mod:`omnibase_sim.cdr`) and published as such:
+Every message is packed here as CDR bytes (:mod:`omnibase_ros.cdr`) and published as such:
 rclpy's conversion of message objects would cost more than the physics at these rates.
 """
 from __future__ import annotations
