@@ -1,7 +1,9 @@
 r"""ROS-free model of a holonomic base on three omni wheels (plain Python and numpy).
 
-Equation numbers refer to the paper summarised in ``/work/shared/paper.md`` (with its
-erratum: M is computed from its definition). Which file holds what:
+Equation numbers are those of the paper *Concurrent Application of Energy-Based Modeling
+Methodologies to Dynamics Analysis and Control: The Case of a Robotic Omnidirectional Base*,
+summarised with its erratum in the repository's ``docs/model.md`` (M is computed from its
+definition). Which file holds what:
 
 ``kinematics.py``
     Differential kinematics (1)-(3): R(q), E, G(q) = R^T E^T, Gdot; inverse kinematics from a

@@ -22,7 +22,7 @@ needs: torque saturation, conditional-integration anti-windup, derivative on the
 through a first-order low-pass, bumpless gain changes. It takes plain arrays and ``dt`` in
 seconds, never ROS time.
 
-Source: the paper in ``/work/shared/seed`` (Sec. IV, Fig. 5).
+Source: the paper (title and equation map in ``docs/model.md``), Sec. IV, Fig. 5.
 """
 
 from __future__ import annotations

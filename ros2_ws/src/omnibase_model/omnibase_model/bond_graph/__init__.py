@@ -40,7 +40,9 @@ each junction and the MTF contributing its own relation. The storages then give
   efforts that keep its rate at zero are the Lagrange multipliers :math:`\lambda = r F_r` of
   (10) (Remark 4).
 
-Source: the paper in ``/work/shared/seed`` (Sec. II-B.1, Sec. III-A/B, Figs. 2-4).
+Source: the paper *Concurrent Application of Energy-Based Modeling Methodologies to Dynamics
+Analysis and Control: The Case of a Robotic Omnidirectional Base*, Sec. II-B.1, Sec. III-A/B,
+Figs. 2-4 (summary: ``docs/model.md``).
 
 BondGraphTools (PyPI, 0.4.6) was not used: it has scalar two-port TF/GY with constant ratios,
 no multiport modulated transformer and no causality assignment.
