@@ -11,7 +11,10 @@ command ``[vx, vy, wz]`` (m/s, m/s, rad/s) and on the wheel-rate reference:
   scaled by the same factor, so the chassis keeps the direction of motion (a wheel-wise clip would
   bend it).
 
-Every limit may be ``math.inf`` (off). Plain floats and numpy arrays, no ROS.
+Every limit may be ``math.inf`` (off). No ROS. The numpy functions (:func:`clip_velocity`,
+:class:`AccelerationLimiter`, :func:`scale_to_wheel_speed`) are the readable form; :func:`clipped_velocity`,
+:func:`limited_step` and :func:`scaled_to_wheel_speed` are the same arithmetic on plain floats, bit for bit,
+for the control loop (the tests compare them).
 """
 from __future__ import annotations
 
@@ -23,7 +26,13 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 
-__all__ = ['AccelerationLimiter', 'CommandLimits', 'clip_velocity', 'scale_to_wheel_speed']
+__all__ = ['AccelerationLimiter', 'CommandLimits', 'clip_velocity', 'clipped_velocity', 'limited_step', 'planar_norm',
+           'scale_to_wheel_speed', 'scaled_to_wheel_speed']
+
+Triple = tuple[float, float, float]
+
+_SURELY_SHORTER = 0.999
+"""|x| + |y| <= this times a limit proves the computed norm of (x, y) within it: no norm needed."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -115,3 +124,48 @@ def scale_to_wheel_speed(wheel_rates: Array, max_wheel_speed: float) -> tuple[Ar
     largest = float(np.max(np.abs(wheel_rates)))
     factor = max_wheel_speed / largest if largest > max_wheel_speed else 1.0
     return np.asarray(wheel_rates, dtype=float) * factor, factor
+
+
+def planar_norm(x: float, y: float) -> float:
+    """``np.linalg.norm((x, y))`` bit for bit, at less cost.
+
+    numpy's norm is ``sqrt(dot(v, v))`` and its BLAS dot fuses the multiply-add
+    (``sqrt(fma(y, y, x * x))`` here), which Python's float arithmetic cannot reproduce; the same
+    dot is called instead.
+    """
+    vector = np.array((x, y))
+    return math.sqrt(vector.dot(vector))
+
+
+def _clip_planar(x: float, y: float, limit: float) -> tuple[float, float]:
+    """(x, y) scaled down to norm ``limit`` if longer, as :func:`_clip_norm` does."""
+    if abs(x) + abs(y) <= limit * _SURELY_SHORTER:
+        return x, y
+    norm = planar_norm(x, y)
+    if norm > limit:
+        scale = limit / norm
+        return x * scale, y * scale
+    return x, y
+
+
+def clipped_velocity(command: Triple, limits: CommandLimits) -> Triple:
+    """:func:`clip_velocity` on 3 floats."""
+    vx, vy = _clip_planar(command[0], command[1], limits.max_linear_velocity)
+    return vx, vy, _clip(command[2], limits.max_angular_velocity)
+
+
+def limited_step(output: Triple, target: Triple, dt: float, limits: CommandLimits) -> Triple:
+    """:meth:`AccelerationLimiter.update` on 3 floats: the new output from the last ``output``."""
+    ox, oy, ow = output
+    sx, sy = _clip_planar(target[0] - ox, target[1] - oy, limits.max_linear_acceleration * dt)
+    return ox + sx, oy + sy, ow + _clip(target[2] - ow, limits.max_angular_acceleration * dt)
+
+
+def scaled_to_wheel_speed(wheel_rates: Triple, max_wheel_speed: float) -> tuple[Triple, float]:
+    """:func:`scale_to_wheel_speed` on 3 floats."""
+    r1, r2, r3 = wheel_rates
+    largest = max(abs(r1), abs(r2), abs(r3))
+    if largest > max_wheel_speed:
+        factor = max_wheel_speed / largest
+        return (r1 * factor, r2 * factor, r3 * factor), factor
+    return wheel_rates, 1.0

@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import bisect
 import math
+import numbers
 from typing import NamedTuple
 
-__all__ = ['CHASSIS_FRAME', 'FIXED_FRAME', 'CommandBuffer', 'Refusal', 'VelocityCommand', 'velocity_problem']
+__all__ = ['CHASSIS_FRAME', 'FIXED_FRAME', 'CommandBuffer', 'Refusal', 'VelocityCommand', 'command_problem',
+           'velocity_problem']
 
 CHASSIS_FRAME = 'base_link'
 FIXED_FRAME = 'odom'
@@ -33,18 +35,29 @@ class Refusal(NamedTuple):
     """Why a command is not used."""
 
     kind: str
-    """'non-finite', 'too fast', 'frame' or 'stale': one warning stream each."""
+    """'malformed', 'non-finite', 'too fast', 'frame' or 'stale': one warning stream each."""
     reason: str
+
+
+def _is_real(value: object) -> bool:
+    return type(value) is float or (isinstance(value, numbers.Real) and not isinstance(value, bool))
 
 
 def velocity_problem(velocity: tuple[float, float, float], reject_linear: float,
                      reject_angular: float) -> Refusal | None:
-    """Why a command must be ignored (NaN/Inf or absurdly large), or None if it is usable.
+    """Why a command must be ignored (not 3 numbers, NaN/Inf or absurdly large), or None if it is usable.
 
     ``reject_linear`` (m/s) bounds the planar speed, ``reject_angular`` (rad/s) the yaw rate.
     Values between the velocity limits and these bounds are clipped later, not ignored.
     """
-    if not all(math.isfinite(v) for v in velocity):
+    if not (isinstance(velocity, (tuple, list)) and len(velocity) == 3
+            and _is_real(velocity[0]) and _is_real(velocity[1]) and _is_real(velocity[2])):
+        return Refusal('malformed', f'velocity {velocity!r} is not 3 numbers')
+    try:
+        finite = math.isfinite(velocity[0]) and math.isfinite(velocity[1]) and math.isfinite(velocity[2])
+    except OverflowError:  # an int beyond float
+        finite = False
+    if not finite:
         return Refusal('non-finite', f'{list(velocity)} contains NaN or Inf')
     speed = math.hypot(velocity[0], velocity[1])
     if speed > reject_linear:
@@ -53,6 +66,16 @@ def velocity_problem(velocity: tuple[float, float, float], reject_linear: float,
     if abs(velocity[2]) > reject_angular:
         return Refusal('too fast', f'yaw rate {velocity[2]:.3g} rad/s is above reject_angular_velocity = '
                                    f'{reject_angular:g} rad/s')
+    return None
+
+
+def command_problem(command: VelocityCommand) -> Refusal | None:
+    """Why ``command`` is not a command at all (stamp not an integer, frame not a string), or None."""
+    stamp = command.stamp_ns
+    if not (type(stamp) is int or (isinstance(stamp, numbers.Integral) and not isinstance(stamp, bool))):
+        return Refusal('malformed', f'stamp {command.stamp_ns!r} is not an integer of nanoseconds')
+    if not isinstance(command.frame, str):
+        return Refusal('malformed', f'frame {command.frame!r} is not a string')
     return None
 
 

@@ -7,10 +7,33 @@ One :meth:`WheelController.step` does what the controller node does per control 
 2. clips its velocity and limits its acceleration, in the frame it was given in,
 3. turns it into the wheel-rate reference :math:`\Omega_r^* = G(q)^T \dot q^*` (3) (for a
    chassis-frame command :math:`E\eta^*`), scaled as a whole to the wheel-speed limit,
-4. runs the sampled PID law of Sec. IV (:class:`omnibase_model.pid.WheelVelocityPid`),
+4. runs the sampled PID law of Sec. IV (:class:`omnibase_model.pid.ScalarWheelVelocityPid`),
 5. evaluates the Lyapunov function V of Sec. IV with the momentum of the measured motion.
 
-The math comes from :mod:`omnibase_model`; this module only sequences it.
+Speed: a step is the control loop's hot path, so it runs on plain floats (a few microseconds):
+inputs are checked once where they enter (:meth:`~WheelController.submit`, the ``set_*`` methods,
+the bound checks at the top of :meth:`~WheelController.step`), nothing is validated or rebuilt per
+step, and V uses the diagonal of the constant M. Two numpy calls stay, because the floats must
+equal those of the readable numpy form bit for bit (CI replays recorded runs bit for bit) and
+numpy's BLAS fuses multiply-adds there, which Python floats cannot: :math:`E\eta` (one ``@``) and
+the planar norms of the limits (:func:`~omnibase_control.command_limits.planar_norm`).
+:class:`ReferenceWheelController` is that numpy form (the model's functions composed as written);
+the tests compare the two.
+
+State that cannot be poisoned (each rule applies to both forms):
+
+- measured rates beyond ``max_joint_rate`` (or NaN, or not 3 numbers), and a ``dt`` that is not
+  > 0, are refused: zero torque for that step, the PID state kept (its difference quotient
+  restarts), and :attr:`ControlStep.fault` says why;
+- a ``dt`` above ``max_dt`` (a stall: the node or the clock stopped) is taken as ``max_dt`` for the
+  integral, the D filter and the acceleration limits, and the difference quotient restarts, so a
+  resume costs no more torque than the tracking error calls for;
+- the integral is bounded, :math:`|K_I\tilde\theta_r| \le` the torque limit (see
+  :class:`~omnibase_model.pid.WheelVelocityPid`);
+- if a step still produces a non-finite value (absurd but finite commands with every limit off),
+  the controller resets its state and outputs zero torque for that step, with a fault.
+
+:meth:`~WheelController.step` never raises on data.
 """
 from __future__ import annotations
 
@@ -21,17 +44,31 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from omnibase_model.kinematics import chassis_to_world, wheel_rates_to_chassis, world_to_chassis
+from omnibase_model.kinematics import (chassis_to_world, wheel_matrix, wheel_matrix_inverse, wheel_rates_to_chassis,
+                                       world_to_chassis)
+from omnibase_model.exceptions import ParameterError
 from omnibase_model.newton import mass_matrix
 from omnibase_model.parameters import BaseParameters
-from omnibase_model.pid import PidGains, PidOutput, WheelVelocityPid, lyapunov, reference_from_chassis, reference_from_world
+from omnibase_model.pid import (PidGains, PidOutput, ScalarWheelVelocityPid, WheelVelocityPid, lyapunov,
+                                reference_from_chassis, reference_from_world)
 
-from .command_limits import AccelerationLimiter, CommandLimits, clip_velocity, scale_to_wheel_speed
-from .commands import CHASSIS_FRAME, FIXED_FRAME, CommandBuffer, Refusal, VelocityCommand, velocity_problem
+from .command_limits import (AccelerationLimiter, CommandLimits, clip_velocity, clipped_velocity, limited_step,
+                             scale_to_wheel_speed, scaled_to_wheel_speed)
+from .commands import (CHASSIS_FRAME, FIXED_FRAME, CommandBuffer, Refusal, VelocityCommand, command_problem,
+                       velocity_problem)
 
 Array = NDArray[np.float64]
+Triple = tuple[float, float, float]
 
-__all__ = ['CommandStatus', 'ControlStep', 'WheelController']
+__all__ = ['MAX_DT', 'MAX_JOINT_RATE', 'CommandStatus', 'ControlStep', 'ReferenceWheelController', 'WheelController']
+
+MAX_JOINT_RATE = 1.0e4
+"""Default largest wheel rate believed (rad/s): about 100,000 rpm, beyond any wheel motor."""
+
+MAX_DT = 0.1
+"""Default longest step (s) integrated as it is; a longer one is a stall (see the module docstring)."""
+
+_ZERO: Triple = (0.0, 0.0, 0.0)
 
 
 class CommandStatus(enum.Enum):
@@ -48,11 +85,12 @@ class CommandStatus(enum.Enum):
 
 
 class ControlStep(NamedTuple):
-    """Result of one :meth:`WheelController.step`; arrays of shape (3,)."""
+    """Result of one :meth:`WheelController.step`: 3 entries each, tuples of floats
+    (:class:`ReferenceWheelController`: numpy arrays)."""
 
-    command: Array
+    command: Triple
     """Chassis-frame command after every limit, eta* = E^-1 Omega_r* (m/s, m/s, rad/s)."""
-    reference: Array
+    reference: Triple
     """Wheel-rate reference Omega_r* (rad/s)."""
     pid: PidOutput
     """Torques, errors, integrals, filtered rates and saturation flags of the PID."""
@@ -63,6 +101,26 @@ class ControlStep(NamedTuple):
     status: CommandStatus
     wheel_speed_factor: float
     """Common factor the wheel-speed limit applied to Omega_r*, in (0, 1]."""
+    fault: str | None = None
+    """Why this step output zero torque (refused input, or a non-finite value and a reset), or None."""
+
+
+def _positive_finite(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (0.0 < value < math.inf):
+        raise ParameterError(name, value, 'must be a finite number > 0')
+    return float(value)
+
+
+def _to_chassis(phi: float, qdot: Triple) -> Triple:
+    """eta = R(q) qdot (1): ``world_to_chassis`` on floats, bit for bit (numpy's sum starts from 0.0)."""
+    c, s = math.cos(phi), math.sin(phi)
+    return (0.0 + c * qdot[0]) + s * qdot[1], (0.0 - s * qdot[0]) + c * qdot[1], 0.0 + qdot[2]
+
+
+def _to_world(phi: float, eta: Triple) -> Triple:
+    """qdot = R(q)^T eta (1): ``chassis_to_world`` on floats, bit for bit."""
+    c, s = math.cos(phi), math.sin(phi)
+    return (0.0 + c * eta[0]) - s * eta[1], (0.0 + s * eta[0]) + c * eta[1], 0.0 + eta[2]
 
 
 class WheelController:
@@ -77,12 +135,19 @@ class WheelController:
     torque_limit : float
         Saturation of each wheel torque (N m), > 0, may be inf.
     anti_windup, derivative_time_constant
-        Passed to :class:`omnibase_model.pid.WheelVelocityPid`.
+        Passed to :class:`omnibase_model.pid.ScalarWheelVelocityPid`.
     command_timeout : float
         A command older than this (s) is replaced by zero.
     reject_linear_velocity, reject_angular_velocity : float
         Commands faster than this (m/s, rad/s) are refused by :meth:`submit`.
+    max_joint_rate : float
+        Measured wheel rates beyond this (rad/s) are refused by :meth:`step`; finite, > 0.
+    max_dt : float
+        A longer step (s) is a stall: taken as ``max_dt``, the D term's difference quotient restarts.
+        Finite, > 0; the node passes a few control periods.
     """
+
+    _pid_class: type = ScalarWheelVelocityPid
 
     def __init__(
         self,
@@ -96,17 +161,27 @@ class WheelController:
         command_timeout: float = 0.5,
         reject_linear_velocity: float = math.inf,
         reject_angular_velocity: float = math.inf,
+        max_joint_rate: float = MAX_JOINT_RATE,
+        max_dt: float = MAX_DT,
     ) -> None:
+        if not isinstance(params, BaseParameters):
+            raise ParameterError('params', params, 'must be a BaseParameters')
         self.params = params
         self.limits = limits
         self.command_timeout = command_timeout
         self.reject_linear_velocity = reject_linear_velocity
         self.reject_angular_velocity = reject_angular_velocity
-        self._pid = WheelVelocityPid(gains, torque_limit=torque_limit, anti_windup=anti_windup,
-                                     derivative_time_constant=derivative_time_constant)
-        self._mass = mass_matrix(params)
+        self._max_joint_rate = _positive_finite('max_joint_rate', max_joint_rate)
+        self._max_dt = _positive_finite('max_dt', max_dt)
+        self._pid = self._pid_class(gains, torque_limit=torque_limit, anti_windup=anti_windup,
+                                    derivative_time_constant=derivative_time_constant)
+        self._wheel_matrix_t = wheel_matrix(params).T  # the operand of chassis_to_wheel_rates (1)
+        self._eta_buffer, self._omega_buffer = np.zeros(3), np.zeros(3)  # E eta in place, as numpy rounds it
+        self._inverse_rows = tuple(tuple(row) for row in wheel_matrix_inverse(params).tolist())  # E^-1 (1)
+        m11, _, m33 = params.mass_matrix_diagonal  # M is diagonal and constant (8)
+        self._m11, self._m33 = m11, m33
         self._buffer = CommandBuffer()
-        self._limiter = AccelerationLimiter()
+        self._limited: Triple = _ZERO
         self._limiter_frame = CHASSIS_FRAME
         self._previous_v: float | None = None
 
@@ -121,6 +196,16 @@ class WheelController:
         return float(self._pid.torque_limit[0])
 
     @property
+    def max_joint_rate(self) -> float:
+        """Largest measured wheel rate believed (rad/s)."""
+        return self._max_joint_rate
+
+    @property
+    def max_dt(self) -> float:
+        """Longest step integrated as it is (s)."""
+        return self._max_dt
+
+    @property
     def newest_command_stamp(self) -> int | None:
         """Stamp of the newest command held (ns), or None."""
         return self._buffer.newest_stamp
@@ -131,13 +216,21 @@ class WheelController:
         self._previous_v = None  # V changes with K_I, K_D: no rate across the change
 
     def set_torque_limit(self, torque_limit: float) -> None:
-        """Change the torque saturation (N m); the PID state (integral, filter) is kept."""
+        """Change the torque saturation (N m); the PID state is kept (the integral within the new bound)."""
         self._pid.set_torque_limit(torque_limit)
+
+    def set_max_joint_rate(self, max_joint_rate: float) -> None:
+        """Change the largest measured wheel rate believed (rad/s, finite, > 0)."""
+        self._max_joint_rate = _positive_finite('max_joint_rate', max_joint_rate)
+
+    def set_max_dt(self, max_dt: float) -> None:
+        """Change the longest step integrated as it is (s, finite, > 0)."""
+        self._max_dt = _positive_finite('max_dt', max_dt)
 
     def reset(self) -> None:
         """Forget the PID state, the limited command and the previous V (a restart from rest)."""
         self._pid.reset()
-        self._limiter.reset()
+        self._limited = _ZERO
         self._limiter_frame = CHASSIS_FRAME
         self._previous_v = None
 
@@ -148,58 +241,160 @@ class WheelController:
     def submit(self, command: VelocityCommand, now_ns: int) -> Refusal | None:
         """Keep ``command`` for later steps; return why it is refused instead, if it is.
 
-        Refused: NaN/Inf or absurd velocities, an unknown frame, and stale commands (stamped more
-        than ``command_timeout`` before ``now_ns``).
+        Refused: anything but an integer stamp, a frame name and 3 numbers; NaN/Inf or absurd
+        velocities; an unknown frame; and stale commands (stamped more than ``command_timeout``
+        before ``now_ns``).
         """
-        if command.frame not in (CHASSIS_FRAME, FIXED_FRAME):
-            return Refusal('frame', f"frame '{command.frame}' is neither {CHASSIS_FRAME} nor {FIXED_FRAME}")
-        problem = velocity_problem(command.velocity, self.reject_linear_velocity, self.reject_angular_velocity)
+        problem = command_problem(command)
         if problem:
             return problem
-        age = (now_ns - command.stamp_ns) * 1e-9
+        if command.frame not in (CHASSIS_FRAME, FIXED_FRAME):
+            return Refusal('frame', f"frame '{command.frame}' is neither {CHASSIS_FRAME} nor {FIXED_FRAME}")
+        stamp, velocity = command.stamp_ns, command.velocity
+        problem = velocity_problem(velocity, self.reject_linear_velocity, self.reject_angular_velocity)
+        if problem:
+            return problem
+        age = (now_ns - stamp) * 1e-9
         if age > self.command_timeout:
             return Refusal('stale', f'stale: stamped {age:.3f} s ago, more than cmd_vel_timeout = '
                                     f'{self.command_timeout:g} s')
+        vx, vy, wz = velocity
+        if not (type(stamp) is int and type(velocity) is tuple and type(vx) is float and type(vy) is float
+                and type(wz) is float):  # plain ints and floats for the steps
+            command = VelocityCommand(int(stamp), command.frame, (float(vx), float(vy), float(wz)))
         self._buffer.add(command)
         return None
 
-    def _target(self, now_ns: int, phi: float | None) -> tuple[str, Array, CommandStatus]:
-        """Frame, clipped velocity target and status of the command holding at ``now_ns``."""
+    def _target(self, now_ns: int, phi: float | None) -> tuple[str, Triple, CommandStatus]:
+        """Frame, velocity target (before the limits) and status of the command holding at ``now_ns``."""
         command = self._buffer.latest_at(now_ns)
         if command is None:
-            return self._limiter_frame, np.zeros(3), CommandStatus.NONE
+            return self._limiter_frame, _ZERO, CommandStatus.NONE
         if (now_ns - command.stamp_ns) * 1e-9 > self.command_timeout:
-            return self._limiter_frame, np.zeros(3), CommandStatus.TIMED_OUT
+            return self._limiter_frame, _ZERO, CommandStatus.TIMED_OUT
         if command.frame == FIXED_FRAME and phi is None:
-            return self._limiter_frame, np.zeros(3), CommandStatus.NO_POSE
-        return command.frame, clip_velocity(np.array(command.velocity), self.limits), CommandStatus.ACTIVE
+            return self._limiter_frame, _ZERO, CommandStatus.NO_POSE
+        return command.frame, command.velocity, CommandStatus.ACTIVE
 
-    def _limited(self, frame: str, target: Array, phi: float | None, dt: float) -> Array:
-        """Acceleration-limited command in ``frame``; the limiter's state follows frame changes."""
-        if frame != self._limiter_frame and phi is not None:
-            convert = chassis_to_world if frame == FIXED_FRAME else world_to_chassis
-            self._limiter.reset(convert(phi, self._limiter.output))  # (1)
-            self._limiter_frame = frame
-        return self._limiter.update(target, dt, self.limits)
+    def _inputs(self, measured_rates: ArrayLike, dt: float) -> tuple[Triple, float, str | None]:
+        """The measured rates as 3 floats and dt as a float, and why they are not believed (or None)."""
+        try:
+            values = measured_rates.tolist() if isinstance(measured_rates, np.ndarray) else measured_rates
+            w1, w2, w3 = values
+            measured, dt = (float(w1), float(w2), float(w3)), float(dt)
+        except (TypeError, ValueError):
+            return _ZERO, 0.0, f'measured_rates {measured_rates!r} or dt {dt!r}: not 3 numbers and a number'
+        bound = self._max_joint_rate
+        if not (abs(measured[0]) <= bound and abs(measured[1]) <= bound and abs(measured[2]) <= bound):
+            return measured, dt, f'measured_rates {list(measured)}: beyond max_joint_rate = {bound:g} rad/s, or NaN'
+        if not dt > 0.0:
+            return measured, dt, f'dt = {dt!r} s: must be > 0'
+        return measured, dt, None
 
     def step(self, measured_rates: ArrayLike, now_ns: int, phi: float | None, dt: float) -> ControlStep:
         """One control period of ``dt`` s at time ``now_ns`` with the measured Omega_r and yaw ``phi``.
 
-        ``phi`` (rad) is needed for fixed-frame commands; None when no pose is known.
+        ``phi`` (rad) is needed for fixed-frame commands; None (or a non-finite value) when no pose
+        is known. Bad data gives a step with zero torque and a ``fault``, never an exception.
         """
-        measured = np.asarray(measured_rates, dtype=float)
+        if phi is not None and not math.isfinite(phi):
+            phi = None
+        measured, dt, fault = self._inputs(measured_rates, dt)
+        if fault is not None:
+            self._pid.forget_previous_sample()
+            return self._zero_step(now_ns, phi, fault)
+        used_dt = dt
+        if dt > self._max_dt:  # a stall
+            used_dt = self._max_dt
+            self._pid.forget_previous_sample()
         frame, target, status = self._target(now_ns, phi)
-        limited = self._limited(frame, target, phi, dt)
+        command, reference, factor = self._reference(frame, target, phi, used_dt)
+        output = self._pid.update(measured, reference, used_dt)
+        v = self._lyapunov(output, measured, phi)
+        t1, t2, t3 = output.torque
+        d1, d2, d3 = output.derivative
+        if not math.isfinite(v + t1 + t2 + t3 + d1 + d2 + d3):
+            self.reset()
+            return self._zero_step(now_ns, phi, f'non-finite or overflowing control state (measured '
+                                   f'{list(measured)}, reference {list(reference)}): controller reset')
+        rate = 0.0 if self._previous_v is None else (v - self._previous_v) / dt
+        self._previous_v = v
+        return ControlStep(command, reference, output, v, rate, status, factor)
+
+    def _zero_step(self, now_ns: int, phi: float | None, fault: str) -> ControlStep:
+        """Zero torque and no reference for this step, with the reason."""
+        status = self._target(now_ns, phi)[2]
+        output = PidOutput(_ZERO, _ZERO, _ZERO, _ZERO, (False, False, False))
+        v = 0.0 if self._previous_v is None else self._previous_v
+        return ControlStep(_ZERO, _ZERO, output, v, 0.0, status, 1.0, fault)
+
+    def _reference(self, frame: str, target: Triple, phi: float | None, dt: float) -> tuple[Triple, Triple, float]:
+        """(eta*, Omega_r*, wheel-speed factor) of this step; the limiter's state follows frame changes."""
+        limits = self.limits
+        if frame != self._limiter_frame and phi is not None:
+            convert = _to_world if frame == FIXED_FRAME else _to_chassis
+            self._limited = convert(phi, self._limited)  # (1)
+            self._limiter_frame = frame
+        limited = self._limited = limited_step(self._limited, clipped_velocity(target, limits), dt, limits)
         if self._limiter_frame == FIXED_FRAME:  # only reached once a pose is known
+            limited = _to_chassis(phi if phi is not None else 0.0, limited)  # (3): G^T qdot = E R qdot
+        eta, omega = self._eta_buffer, self._omega_buffer
+        eta[0], eta[1], eta[2] = limited
+        w1, w2, w3 = np.dot(eta, self._wheel_matrix_t, out=omega).tolist()  # E eta (1), BLAS as in the reference
+        (w1, w2, w3), factor = scaled_to_wheel_speed((w1, w2, w3), limits.max_wheel_speed)
+        (a, b, c), (d, e, f), (g, h, i) = self._inverse_rows
+        command = (a * w1 + b * w2 + c * w3, d * w1 + e * w2 + f * w3, g * w1 + h * w2 + i * w3)  # E^-1 (1)
+        return command, (w1, w2, w3), factor
+
+    def _lyapunov(self, output: PidOutput, measured: Triple, phi: float | None) -> float:
+        r"""V of Sec. IV in closed form, the kinetic term for the diagonal M (8), (19):
+        :math:`p^T M^{-1} p = \dot q^T M \dot q = m_{11}(v_x^2 + v_y^2) + m_{33}\omega^2` with the
+        chassis twist :math:`E^{-1}\Omega_r` (R drops out)."""
+        w1, w2, w3 = measured
+        (a, b, c), (d, e, f), (g, h, i) = self._inverse_rows
+        vx, vy, w = a * w1 + b * w2 + c * w3, d * w1 + e * w2 + f * w3, g * w1 + h * w2 + i * w3  # (1)
+        k1, k2, k3 = self._pid.gains.ki
+        c1, c2, c3 = self._pid.gains.kd
+        i1, i2, i3 = output.integral
+        e1, e2, e3 = output.error
+        return 0.5 * (k1 * i1 * i1 + k2 * i2 * i2 + k3 * i3 * i3 + c1 * e1 * e1 + c2 * e2 * e2 + c3 * e3 * e3
+                      + self._m11 * (vx * vx + vy * vy) + self._m33 * w * w)  # Sec. IV, (19)
+
+
+class ReferenceWheelController(WheelController):
+    """:class:`WheelController` written with the model's numpy functions as they read: the reference
+    the tests and ``benchmarks/control_step.py`` hold the float form against.
+
+    Same checks and rules, but the model functions raise InputError on a non-finite intermediate
+    value where the float form resets; :class:`ControlStep` fields are numpy arrays.
+    """
+
+    _pid_class = WheelVelocityPid
+
+    def __init__(self, params: BaseParameters, gains: PidGains, **settings: object) -> None:
+        super().__init__(params, gains, **settings)  # type: ignore[arg-type]
+        self._limiter = AccelerationLimiter()
+        self._mass = mass_matrix(params)
+
+    def reset(self) -> None:
+        """Forget the PID state, the limited command and the previous V."""
+        super().reset()
+        self._limiter.reset()
+
+    def _reference(self, frame: str, target: Triple, phi: float | None, dt: float) -> tuple[Array, Array, float]:
+        if frame != self._limiter_frame and phi is not None:
+            convert = chassis_to_world if frame == FIXED_FRAME else world_to_chassis
+            self._limiter.reset(convert(phi, self._limiter.output))  # (1)
+            self._limiter_frame = frame
+        limited = self._limiter.update(clip_velocity(np.array(target), self.limits), dt, self.limits)
+        if self._limiter_frame == FIXED_FRAME:
             reference = reference_from_world(self.params, phi if phi is not None else 0.0, limited)  # (3)
         else:
             reference = reference_from_chassis(self.params, limited)  # (3) with G^T qdot = E eta
         reference, factor = scale_to_wheel_speed(reference, self.limits.max_wheel_speed)
-        output = self._pid.update(measured, reference, dt)
-        # p~ = M qdot with qdot = R^T E^-1 Omega_r (1); H does not depend on phi (M_xy is scalar).
+        return wheel_rates_to_chassis(self.params, reference), reference, factor
+
+    def _lyapunov(self, output: PidOutput, measured: Triple, phi: float | None) -> float:
+        # p~ = M qdot with qdot = R^T E^-1 Omega_r (1)
         momentum = self._mass @ chassis_to_world(phi or 0.0, wheel_rates_to_chassis(self.params, measured))
-        v = lyapunov(self.params, self.gains, output.integral, output.error, momentum)
-        rate = 0.0 if self._previous_v is None else (v - self._previous_v) / dt
-        self._previous_v = v
-        command = wheel_rates_to_chassis(self.params, reference)
-        return ControlStep(command, reference, output, v, rate, status, factor)
+        return lyapunov(self.params, self.gains, output.integral, output.error, momentum)

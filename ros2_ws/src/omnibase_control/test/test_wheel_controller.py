@@ -90,7 +90,7 @@ def test_a_timed_out_command_brakes_the_base_to_rest(params, default_settings, o
     timeout_index = statuses.index(CommandStatus.TIMED_OUT)
     assert samples[timeout_index].t == pytest.approx(0.5 + 0.005)  # first sample with age > 0.5 s
     assert plant[1](params, samples[timeout_index].state)[0] == pytest.approx(0.4, rel=0.01)
-    assert np.all([s.step.reference == 0.0 for s in samples[timeout_index + 60:]])
+    assert np.all([np.asarray(s.step.reference) == 0.0 for s in samples[timeout_index + 60:]])
     assert np.max(np.abs(plant[1](params, samples[-1].state))) < 1e-3  # braked to rest
 
 
@@ -104,7 +104,7 @@ def test_stale_nan_and_absurd_commands_are_refused(params, default_settings) -> 
     assert [r.kind for r in refused] == ['stale', 'non-finite', 'too fast', 'frame']
     assert 'stamped 0.600 s ago' in refused[0].reason and 'neither' in refused[3].reason
     step = controller.step(np.zeros(3), now, 0.0, 0.005)
-    assert step.status is CommandStatus.NONE and np.all(step.reference == 0.0)
+    assert step.status is CommandStatus.NONE and np.all(np.asarray(step.reference) == 0.0)
     assert controller.submit(VelocityCommand(now - 400_000_000, 'base_link', (0.1, 0.0, 0.0)), now) is None
 
 
@@ -134,7 +134,7 @@ def test_wheel_speed_limit_scales_the_reference_keeping_the_direction(params) ->
     controller.submit(VelocityCommand(0, 'base_link', tuple(eta)), 0)
     step = controller.step(np.zeros(3), 0, 0.0, 0.005)
     assert np.max(np.abs(step.reference)) == pytest.approx(10.0)
-    assert_allclose(step.command / step.wheel_speed_factor, eta, rtol=1e-12)  # same direction, shorter
+    assert_allclose(np.asarray(step.command) / step.wheel_speed_factor, eta, rtol=1e-12)  # same direction, shorter
     assert_allclose(step.reference, chassis_to_wheel_rates(params, step.command), rtol=1e-12)
 
 
@@ -157,7 +157,7 @@ def test_gain_change_is_bumpless(offline, plant) -> None:
     controller.set_gains(new)
     after = loop.run(0.005, command)[-1].step
     naive_jump = np.max(np.abs((np.asarray(new.ki) - np.asarray(GAINS.ki)) * before.pid.integral))
-    jump = np.max(np.abs(after.pid.torque - before.pid.torque))
+    jump = np.max(np.abs(np.subtract(after.pid.torque, before.pid.torque)))
     assert jump < 0.01 * naive_jump and jump < 1e-3
     assert_allclose(after.pid.integral * np.asarray(new.ki), integral_torque, rtol=1e-3)
 
@@ -170,7 +170,7 @@ def test_torque_limit_change_keeps_the_integral(offline, plant) -> None:
     controller.set_torque_limit(0.5)
     after = loop.run(0.005, command)[-1].step
     assert controller.torque_limit == 0.5
-    assert np.max(np.abs(after.pid.torque - before.pid.torque)) < 1e-3
+    assert np.max(np.abs(np.subtract(after.pid.torque, before.pid.torque))) < 1e-3
     controller.set_torque_limit(0.01)
     assert np.max(np.abs(loop.run(0.005, command)[-1].step.pid.torque)) == pytest.approx(0.01)
 

@@ -42,8 +42,10 @@ from .parameters import BaseParameters
 from .validation import as_vector
 
 __all__ = [
+    'MAX_GAINS',
     'PidGains',
     'PidOutput',
+    'ScalarWheelVelocityPid',
     'WheelVelocityPid',
     'closed_loop_derivative',
     'lyapunov',
@@ -56,8 +58,16 @@ Array = NDArray[np.float64]
 Triple = tuple[float, float, float]
 
 
-def _positive_triple(field: str, value: object, *, allow_inf: bool = False) -> Triple:
-    """``value`` as 3 positive floats (a scalar is broadcast); ParameterError naming ``field``."""
+MAX_GAINS: dict[str, float] = {'kp': 1.0e3, 'ki': 1.0e5, 'kd': 10.0}
+"""Largest accepted K_P (N m s/rad), K_I (N m/rad) and K_D (N m s^2/rad).
+
+Far above any gain a sampled wheel loop of this size can use (the defaults are 0.7, 8.75, 0.002);
+the bounds keep every product of the law finite for bounded rates.
+"""
+
+
+def _positive_triple(field: str, value: object, *, maximum: float = math.inf, allow_inf: bool = False) -> Triple:
+    """``value`` as 3 positive floats up to ``maximum`` (a scalar is broadcast); ParameterError naming ``field``."""
     items = [value] * 3 if isinstance(value, numbers.Real) else value
     try:
         entries = list(items)  # type: ignore[call-overload]
@@ -68,6 +78,8 @@ def _positive_triple(field: str, value: object, *, allow_inf: bool = False) -> T
     floats = [float(x) for x in entries]
     if not all(x > 0.0 and (allow_inf or math.isfinite(x)) for x in floats):
         raise ParameterError(field, value, 'entries must be > 0' + ('' if allow_inf else ' and finite'))
+    if any(x > maximum for x in floats):
+        raise ParameterError(field, value, f'entries must be <= {maximum:g}')
     return (floats[0], floats[1], floats[2])
 
 
@@ -78,11 +90,11 @@ class PidGains:
     Attributes
     ----------
     kp : tuple of 3 float
-        K_P (N m s/rad), > 0, finite.
+        K_P (N m s/rad), in (0, ``MAX_GAINS['kp']``].
     ki : tuple of 3 float
-        K_I (N m/rad), > 0, finite.
+        K_I (N m/rad), in (0, ``MAX_GAINS['ki']``].
     kd : tuple of 3 float
-        K_D (N m s^2/rad, an added wheel inertia), > 0, finite.
+        K_D (N m s^2/rad, an added wheel inertia), in (0, ``MAX_GAINS['kd']``].
 
     A scalar is broadcast to the three wheels; anything else raises
     :class:`~omnibase_model.exceptions.ParameterError` naming the field.
@@ -94,7 +106,8 @@ class PidGains:
 
     def __post_init__(self) -> None:
         for field in ('kp', 'ki', 'kd'):
-            object.__setattr__(self, field, _positive_triple(field, getattr(self, field)))
+            value = _positive_triple(field, getattr(self, field), maximum=MAX_GAINS[field])
+            object.__setattr__(self, field, value)
 
     def matrices(self) -> tuple[Array, Array, Array]:
         """(K_P, K_I, K_D) as 3x3 diagonal matrices."""
@@ -102,7 +115,8 @@ class PidGains:
 
 
 class PidOutput(NamedTuple):
-    """Result of :meth:`WheelVelocityPid.update`; arrays of shape (3,)."""
+    """Result of one PID update: 3 entries each, numpy arrays (:class:`WheelVelocityPid`) or
+    tuples of floats (:class:`ScalarWheelVelocityPid`)."""
 
     torque: Array
     """Wheel torques to apply (N m), saturated."""
@@ -126,32 +140,13 @@ def reference_from_chassis(params: BaseParameters, eta_ref: ArrayLike) -> Array:
     return chassis_to_wheel_rates(params, as_vector(eta_ref, 'eta_ref', 3))  # (1), (2), Sec. IV
 
 
-class WheelVelocityPid:
-    r"""Sampled wheel-velocity PID of Sec. IV with saturation, anti-windup and a filtered D term.
+class _SampledPid:
+    r"""Settings and state of the sampled wheel PID, shared by its numpy and its float form.
 
-    One :meth:`update` with measured rates :math:`\Omega_k`, reference :math:`\Omega^*_k`
-    and step :math:`\Delta t` computes
-
-    .. math::
-
-        e_k &= \Omega_k - \Omega^*_k, \qquad \theta_k = \theta_{k-1} + e_k \Delta t \\
-        d_k &= d_{k-1} + \frac{\Delta t}{T_f + \Delta t}\Big(\frac{\Omega_k - \Omega_{k-1}}{\Delta t}
-               - d_{k-1}\Big), \qquad d_0 = 0 \\
-        \tau_k &= \mathrm{sat}\big(-K_P e_k - K_I \theta_k - K_D d_k\big)
-
-    - Derivative on the measurement: :math:`d` estimates :math:`\dot\Omega_r`, which equals
-      :math:`\dot{\tilde\Omega}_r` for a constant reference and gives no kick on reference
-      steps. :math:`T_f` (``derivative_time_constant``, s) is a backward-Euler first-order
-      low-pass; 0 leaves the difference quotient unfiltered. The first update has no previous
-      sample and uses :math:`d = 0`.
-    - Saturation: each torque is clipped to :math:`\pm` ``torque_limit`` (N m, scalar or 3).
-    - Anti-windup (``anti_windup=True``, conditional integration): for a wheel whose
-      unsaturated torque is beyond the limit, the step's integration is skipped when it would
-      push that torque further out (:math:`e_k` and the torque of opposite signs); it
-      proceeds when it brings the torque back.
-    - Bumpless gain change: :meth:`set_gains` rescales :math:`\theta` so that
-      :math:`K_I\theta` is unchanged; the P and D terms change by the gain change times the
-      current error and rate (nothing at a steady state).
+    The state is kept as tuples of 3 floats: :math:`\theta` (``integral``), :math:`d`
+    (``derivative``) and the previous measurement (None before the first update). With
+    ``anti_windup`` the integral is bounded by construction, :math:`|K_{I,i}\theta_i| \le`
+    ``torque_limit``:sub:`i` (what the saturated torque can use; no bound while the limit is inf).
     """
 
     def __init__(
@@ -164,16 +159,14 @@ class WheelVelocityPid:
     ) -> None:
         if not isinstance(gains, PidGains):
             raise ParameterError('gains', gains, 'must be a PidGains')
-        self.set_torque_limit(torque_limit)
         tf = derivative_time_constant
         if isinstance(tf, bool) or not isinstance(tf, numbers.Real) or not (math.isfinite(tf) and tf >= 0.0):
             raise ParameterError('derivative_time_constant', tf, 'must be a finite number >= 0 (s)')
         self._gains = gains
         self._anti_windup = bool(anti_windup)
         self._time_constant = float(tf)
-        self._integral = np.zeros(3)
-        self._derivative = np.zeros(3)
-        self._previous: Array | None = None
+        self.reset()
+        self.set_torque_limit(torque_limit)
 
     @property
     def gains(self) -> PidGains:
@@ -183,30 +176,82 @@ class WheelVelocityPid:
     @property
     def torque_limit(self) -> Array:
         """Torque limit per wheel (N m), shape (3,)."""
-        return self._limit.copy()
+        return np.array(self._limit)
 
     @property
     def integral(self) -> Array:
         """theta~, the integral of the velocity error (rad), shape (3,)."""
-        return self._integral.copy()
+        return np.array(self._integral)
 
     def set_torque_limit(self, torque_limit: float | ArrayLike) -> None:
-        """Change the torque limit per wheel (N m, scalar or 3 values, > 0, inf for none)."""
+        """Change the torque limit per wheel (N m, scalar or 3 values, > 0, inf for none); the integral
+        is clipped to the new bound |K_I theta~| <= limit."""
         limit_value = torque_limit.tolist() if isinstance(torque_limit, np.ndarray) else torque_limit
-        self._limit = np.array(_positive_triple('torque_limit', limit_value, allow_inf=True))
-
-    def reset(self) -> None:
-        """Forget the integral, the derivative filter and the previous measurement."""
-        self._integral = np.zeros(3)
-        self._derivative = np.zeros(3)
-        self._previous = None
+        self._limit = _positive_triple('torque_limit', limit_value, allow_inf=True)
+        self._update_bound()
 
     def set_gains(self, gains: PidGains) -> None:
         """Switch gains without a jump of the integral term: theta~ *= K_I,old / K_I,new."""
         if not isinstance(gains, PidGains):
             raise ParameterError('gains', gains, 'must be a PidGains')
-        self._integral = self._integral * np.asarray(self._gains.ki) / np.asarray(gains.ki)
+        old, new = self._gains.ki, gains.ki
+        self._integral = tuple(theta * k_old / k_new for theta, k_old, k_new in zip(self._integral, old, new))
         self._gains = gains
+        self._update_bound()
+
+    def reset(self) -> None:
+        """Forget the integral, the derivative filter and the previous measurement."""
+        self._integral: Triple = (0.0, 0.0, 0.0)
+        self._derivative: Triple = (0.0, 0.0, 0.0)
+        self._previous: Triple | None = None
+
+    def forget_previous_sample(self) -> None:
+        """Drop the previous measurement: the next update's difference quotient is 0 (as at the first
+        sample), for a gap after which it would mean nothing (a stall)."""
+        self._previous = None
+
+    def _update_bound(self) -> None:
+        """The integral bound limit / K_I of the current gains and limit; the held integral clipped to it."""
+        g = self._gains
+        self._bound = tuple(limit / ki if self._anti_windup else math.inf for limit, ki in zip(self._limit, g.ki))
+        self._integral = tuple(min(max(theta, -b), b) for theta, b in zip(self._integral, self._bound))
+        self._negative_kp = tuple(-k for k in g.kp)
+
+
+class WheelVelocityPid(_SampledPid):
+    r"""Sampled wheel-velocity PID of Sec. IV with saturation, anti-windup and a filtered D term.
+
+    One :meth:`update` with measured rates :math:`\Omega_k`, reference :math:`\Omega^*_k`
+    and step :math:`\Delta t` computes
+
+    .. math::
+
+        e_k &= \Omega_k - \Omega^*_k, \qquad
+        \theta_k = \mathrm{clip}\big(\theta_{k-1} + e_k \Delta t,\; \pm\tau_{max} / K_I\big)
+        \text{ (anti-windup)} \\
+        d_k &= d_{k-1} + \frac{\Delta t}{T_f + \Delta t}\Big(\frac{\Omega_k - \Omega_{k-1}}{\Delta t}
+               - d_{k-1}\Big), \qquad d_0 = 0 \\
+        \tau_k &= \mathrm{sat}\big(-K_P e_k - K_I \theta_k - K_D d_k\big)
+
+    - Derivative on the measurement: :math:`d` estimates :math:`\dot\Omega_r`, which equals
+      :math:`\dot{\tilde\Omega}_r` for a constant reference and gives no kick on reference
+      steps. :math:`T_f` (``derivative_time_constant``, s) is a backward-Euler first-order
+      low-pass; 0 leaves the difference quotient unfiltered. The first update (and the first after
+      :meth:`forget_previous_sample`) has no previous sample and uses a difference quotient of 0.
+    - Saturation: each torque is clipped to :math:`\pm` ``torque_limit`` (N m, scalar or 3).
+    - Anti-windup (``anti_windup=True``, conditional integration): for a wheel whose
+      unsaturated torque is beyond the limit, the step's integration is skipped when it would
+      push that torque further out (:math:`e_k` and the torque of opposite signs); it
+      proceeds when it brings the torque back; and :math:`|K_I\theta|` never exceeds the torque
+      limit (a larger integral term could not act). Without the option :math:`\theta` is not
+      bounded (it is finite for bounded rates and steps).
+    - Bumpless gain change: :meth:`set_gains` rescales :math:`\theta` so that
+      :math:`K_I\theta` is unchanged; the P and D terms change by the gain change times the
+      current error and rate (nothing at a steady state).
+
+    This is the readable numpy form; :class:`ScalarWheelVelocityPid` is the same law in float
+    arithmetic, bit for bit, for the control loop.
+    """
 
     def _law(self, error: Array, integral: Array, derivative: Array) -> Array:
         g = self._gains
@@ -218,19 +263,73 @@ class WheelVelocityPid:
         reference = as_vector(reference_rates, 'reference_rates', 3)
         if isinstance(dt, bool) or not isinstance(dt, numbers.Real) or not (math.isfinite(dt) and dt > 0.0):
             raise InputError('dt', f'{dt!r} must be a finite number > 0 (s)')
+        limit, bound = np.array(self._limit), np.array(self._bound)
+        held, filtered = np.array(self._integral), np.array(self._derivative)
         error = measured - reference
-        raw = np.zeros(3) if self._previous is None else (measured - self._previous) / dt
-        derivative = self._derivative + dt / (self._time_constant + dt) * (raw - self._derivative)
-        integral = self._integral + error * dt
+        raw = np.zeros(3) if self._previous is None else (measured - np.array(self._previous)) / dt
+        derivative = filtered + dt / (self._time_constant + dt) * (raw - filtered)
+        integral = np.clip(held + error * dt, -bound, bound)
         unsaturated = self._law(error, integral, derivative)
-        saturated = np.abs(unsaturated) > self._limit
+        saturated = np.abs(unsaturated) > limit
         if self._anti_windup:
-            integral = np.where(saturated & (unsaturated * error < 0.0), self._integral, integral)
+            integral = np.where(saturated & (unsaturated * error < 0.0), held, integral)
             unsaturated = self._law(error, integral, derivative)
-            saturated |= np.abs(unsaturated) > self._limit
-        torque = np.clip(unsaturated, -self._limit, self._limit)
+            saturated |= np.abs(unsaturated) > limit
+        torque = np.clip(unsaturated, -limit, limit)
+        self._integral, self._derivative = tuple(integral.tolist()), tuple(derivative.tolist())
+        self._previous = tuple(measured.tolist())
+        return PidOutput(torque, error, integral, derivative, saturated)
+
+
+class ScalarWheelVelocityPid(_SampledPid):
+    r"""The law of :class:`WheelVelocityPid` in float arithmetic: the same floats, bit for bit.
+
+    Each operation is the one numpy does elementwise, in the same order, so the torques equal the
+    numpy form's exactly (the tests check it over random states, saturation and anti-windup). No
+    validation: :meth:`update` is the hot path of the control loop and takes 3 finite floats per
+    argument, as its caller (``WheelController.step``) ensures once at its boundary.
+    """
+
+    def update(self, measured: Triple, reference: Triple, dt: float) -> PidOutput:
+        """Advance one sample of ``dt`` (s, > 0) with the measured rates and the reference (rad/s)."""
+        m1, m2, m3 = measured
+        r1, r2, r3 = reference
+        e1, e2, e3 = m1 - r1, m2 - r2, m3 - r3
+        d1, d2, d3 = self._derivative
+        gain = dt / (self._time_constant + dt)
+        previous = self._previous
+        if previous is None:  # difference quotient 0
+            d1, d2, d3 = d1 + gain * (0.0 - d1), d2 + gain * (0.0 - d2), d3 + gain * (0.0 - d3)
+        else:
+            p1, p2, p3 = previous
+            d1 = d1 + gain * ((m1 - p1) / dt - d1)
+            d2 = d2 + gain * ((m2 - p2) / dt - d2)
+            d3 = d3 + gain * ((m3 - p3) / dt - d3)
+        h1, h2, h3 = self._integral
+        b1, b2, b3 = self._bound
+        i1 = min(max(h1 + e1 * dt, -b1), b1)  # the integral bound |K_I theta~| <= limit
+        i2 = min(max(h2 + e2 * dt, -b2), b2)
+        i3 = min(max(h3 + e3 * dt, -b3), b3)
+        n1, n2, n3 = self._negative_kp
+        k1, k2, k3 = self._gains.ki
+        c1, c2, c3 = self._gains.kd
+        u1, u2, u3 = n1 * e1 - k1 * i1 - c1 * d1, n2 * e2 - k2 * i2 - c2 * d2, n3 * e3 - k3 * i3 - c3 * d3  # Sec. IV
+        l1, l2, l3 = self._limit
+        s1, s2, s3 = abs(u1) > l1, abs(u2) > l2, abs(u3) > l3
+        if self._anti_windup:  # hold where the integration deepens the saturation (stays saturated)
+            if s1 and u1 * e1 < 0.0:
+                i1 = h1
+                u1 = n1 * e1 - k1 * i1 - c1 * d1
+            if s2 and u2 * e2 < 0.0:
+                i2 = h2
+                u2 = n2 * e2 - k2 * i2 - c2 * d2
+            if s3 and u3 * e3 < 0.0:
+                i3 = h3
+                u3 = n3 * e3 - k3 * i3 - c3 * d3
+        integral, derivative = (i1, i2, i3), (d1, d2, d3)
         self._integral, self._derivative, self._previous = integral, derivative, measured
-        return PidOutput(torque, error, integral.copy(), derivative.copy(), saturated)
+        return PidOutput((min(max(u1, -l1), l1), min(max(u2, -l2), l2), min(max(u3, -l3), l3)),
+                         (e1, e2, e3), integral, derivative, (s1, s2, s3))
 
 
 def lyapunov(params: BaseParameters, gains: PidGains, theta_err: ArrayLike, omega_err: ArrayLike, p: ArrayLike) -> float:
