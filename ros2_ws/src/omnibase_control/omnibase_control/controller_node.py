@@ -334,7 +334,7 @@ class ControllerNode(Node):
         msg = WheelTorqueCommand()
         msg.header.stamp = time_from_ns(stamp if stamp is not None else self.get_clock().now().nanoseconds)
         msg.header.frame_id = self._base_frame
-        msg.torque = torque.tolist()
+        msg.torque = list(torque)
         self._torque_pub.publish(msg)
         self._last_torque = msg
 
@@ -342,13 +342,13 @@ class ControllerNode(Node):
         msg = ControllerState()
         msg.header.stamp = time_from_ns(stamp)
         msg.header.frame_id = self._base_frame
-        msg.command.linear.x, msg.command.linear.y, msg.command.angular.z = step.command.tolist()
-        msg.reference = step.reference.tolist()
+        msg.command.linear.x, msg.command.linear.y, msg.command.angular.z = step.command
+        msg.reference = list(step.reference)
         msg.measured = rates.tolist()
-        msg.error = step.pid.error.tolist()
-        msg.error_integral = step.pid.integral.tolist()
-        msg.error_derivative = step.pid.derivative.tolist()
-        msg.torque = step.pid.torque.tolist()
+        msg.error = list(step.pid.error)
+        msg.error_integral = list(step.pid.integral)
+        msg.error_derivative = list(step.pid.derivative)
+        msg.torque = list(step.pid.torque)
         msg.saturated = [bool(s) for s in step.pid.saturated]
         msg.lyapunov = step.lyapunov
         msg.lyapunov_rate = step.lyapunov_rate
