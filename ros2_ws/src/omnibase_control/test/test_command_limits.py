@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from omnibase_control.command_limits import AccelerationLimiter, CommandLimits, clip_velocity, scale_to_wheel_speed
+from omnibase_control.command_limits import (AccelerationLimiter, CommandLimits, clip_velocity, clipped_velocity,
+                                             limited_step, planar_norm, scale_to_wheel_speed, scaled_to_wheel_speed)
 
 LIMITS = CommandLimits(max_linear_velocity=1.0, max_angular_velocity=2.0, max_linear_acceleration=0.5,
                        max_angular_acceleration=4.0, max_wheel_speed=10.0)
@@ -55,3 +56,47 @@ def test_wheel_speed_scaling_is_common_to_the_three_wheels() -> None:
 def test_limits_refuse_non_positive_values(field, value) -> None:
     with pytest.raises(ValueError, match=field):
         CommandLimits(**{field: value})
+
+
+# ------------------------------------------------------------------ the float forms, bit for bit
+
+
+def _bits(values) -> bytes:
+    return np.asarray(values, dtype=float).tobytes()
+
+
+def _vectors(rng: np.random.Generator, count: int) -> np.ndarray:
+    """Random [vx, vy, wz] of several scales, with exact and negative zeros mixed in."""
+    values = rng.normal(size=(count, 3)) * rng.choice([1e-6, 0.01, 0.5, 3.0, 1e3], size=(count, 1))
+    values[rng.random((count, 3)) < 0.1] = 0.0
+    values[rng.random((count, 3)) < 0.05] = -0.0
+    return values
+
+
+def test_planar_norm_is_numpys_norm_bit_for_bit() -> None:
+    rng = np.random.default_rng(30)
+    for row in _vectors(rng, 20000):
+        assert _bits(planar_norm(row[0], row[1])) == _bits(np.linalg.norm(row[:2]))  # a view, as the limits take it
+
+
+def test_float_limits_equal_the_numpy_limits_bit_for_bit() -> None:
+    """clipped_velocity, limited_step and scaled_to_wheel_speed against their numpy forms, with limits
+    at the scale of the values (clipping and limiting active about half the time, and near the edge)."""
+    rng = np.random.default_rng(31)
+    for _ in range(200):
+        limits = CommandLimits(*(float(rng.choice([math.inf, rng.uniform(0.01, 2.0)])) for _ in range(5)))
+        limiter, output = AccelerationLimiter(), (0.0, 0.0, 0.0)
+        for target in _vectors(rng, 50):
+            dt = float(rng.choice([0.005, 0.01, 0.1]))
+            clipped = clip_velocity(target, limits)
+            assert _bits(clipped_velocity(tuple(target.tolist()), limits)) == _bits(clipped)
+            expected = limiter.update(clipped, dt, limits)
+            output = limited_step(output, tuple(clipped.tolist()), dt, limits)
+            assert _bits(output) == _bits(expected)
+            scaled, factor = scale_to_wheel_speed(target, limits.max_wheel_speed)
+            got, got_factor = scaled_to_wheel_speed(tuple(target.tolist()), limits.max_wheel_speed)
+            assert _bits(got) == _bits(scaled) and got_factor == factor
+    edge = CommandLimits(max_linear_velocity=0.5)
+    for scale in (1.0 - 1e-16, 1.0, 1.0 + 1e-16, 0.999, 1.001):  # at the shortcut's margin and the limit
+        command = np.array([0.3, 0.4, 0.0]) * scale
+        assert _bits(clipped_velocity(tuple(command.tolist()), edge)) == _bits(clip_velocity(command, edge))

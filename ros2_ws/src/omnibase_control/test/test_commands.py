@@ -3,9 +3,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
-from omnibase_control.commands import CommandBuffer, VelocityCommand, velocity_problem
+from omnibase_control.commands import CommandBuffer, VelocityCommand, command_problem, velocity_problem
 
 
 def command(stamp: int, vx: float = 0.0) -> VelocityCommand:
@@ -17,10 +18,25 @@ def command(stamp: int, vx: float = 0.0) -> VelocityCommand:
     ((0.0, 0.0, math.inf), 'non-finite', 'Inf'),
     ((8.0, 8.0, 0.0), 'too fast', 'reject_linear_velocity'),
     ((0.0, 0.0, -40.0), 'too fast', 'reject_angular_velocity'),
-], ids=['nan', 'inf', 'absurd-speed', 'absurd-yaw'])
+    ((1e308, 1e308, 0.0), 'too fast', 'reject_linear_velocity'),
+    ((10**400, 0.0, 0.0), 'non-finite', 'NaN or Inf'),
+    ((0.1, 0.2), 'malformed', 'not 3 numbers'),
+    ((0.1, 'x', 0.2), 'malformed', 'not 3 numbers'),
+    ((True, 0.0, 0.0), 'malformed', 'not 3 numbers'),
+    (None, 'malformed', 'not 3 numbers'),
+], ids=['nan', 'inf', 'absurd-speed', 'absurd-yaw', 'huge-finite', 'huge-int', 'two-values', 'string', 'bool',
+        'none'])
 def test_unusable_velocities_are_named(velocity, kind, words) -> None:
     refusal = velocity_problem(velocity, 10.0, 30.0)
     assert refusal.kind == kind and words in refusal.reason
+
+
+@pytest.mark.parametrize('bad', [VelocityCommand(1.5, 'base_link', (0.0, 0.0, 0.0)),
+                                 VelocityCommand(True, 'base_link', (0.0, 0.0, 0.0)),
+                                 VelocityCommand(1, None, (0.0, 0.0, 0.0))], ids=['float-stamp', 'bool-stamp', 'no-frame'])
+def test_malformed_commands_are_named(bad) -> None:
+    assert command_problem(bad).kind == 'malformed'
+    assert command_problem(VelocityCommand(np.int64(5), 'odom', (0.0, 0.0, 0.0))) is None
 
 
 def test_usable_velocity_has_no_problem() -> None:

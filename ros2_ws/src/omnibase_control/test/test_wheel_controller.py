@@ -6,6 +6,7 @@ not grow. Figures (settling times, V growth) go to the test report through ``rec
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -187,3 +188,213 @@ def test_switching_command_frames_keeps_the_limited_command_continuous(params) -
     controller.submit(VelocityCommand(100, 'odom', same), 100)
     after = controller.step(np.zeros(3), 100, phi, dt)
     assert_allclose(after.reference, before.reference, atol=1e-12)
+
+
+# ------------------------------------------------------------------ the float form against the numpy form
+
+def _bits(values) -> bytes:
+    return np.asarray(values, dtype=float).tobytes()
+
+
+def _random_settings(rng: np.random.Generator) -> dict:
+    """Gains, limits and options drawn so that clipping, acceleration and wheel-speed limits, saturation
+    and anti-windup all act in part of the runs."""
+    def limit(low: float, high: float) -> float:
+        return float(rng.choice([math.inf, rng.uniform(low, high)]))
+    return dict(gains=PidGains(kp=tuple(rng.uniform(0.1, 2.0, 3)), ki=tuple(rng.uniform(1.0, 20.0, 3)),
+                               kd=tuple(rng.uniform(1e-4, 0.01, 3))),
+                limits=CommandLimits(limit(0.2, 1.5), limit(0.5, 4.0), limit(0.5, 5.0), limit(1.0, 20.0),
+                                     limit(5.0, 40.0)),
+                torque_limit=limit(0.05, 1.5), anti_windup=bool(rng.integers(2)),
+                derivative_time_constant=float(rng.choice([0.0, 0.005])), command_timeout=0.2,
+                max_dt=0.05)
+
+
+@pytest.mark.parametrize('seed', range(6))
+def test_float_step_equals_the_numpy_reference_bit_for_bit(params, seed: int) -> None:
+    """WheelController against ReferenceWheelController (the model's numpy functions): torques, references
+    and PID outputs equal in every bit; eta* and V to round-off. Random commands in both frames (with exact
+    and negative zeros), gaps that time them out, phi given or None, frame changes of the limiter, dt
+    irregular and sometimes a stall, gain and limit changes."""
+    from omnibase_control.wheel_controller import ReferenceWheelController
+    rng = np.random.default_rng(200 + seed)
+    settings = _random_settings(rng)
+    fast, reference = WheelController(params, **settings), ReferenceWheelController(params, **settings)
+    now, phi = 0, 0.3
+    for k in range(400):
+        if rng.random() < 0.15:
+            velocity = rng.normal(size=3) * rng.choice([0.05, 0.5, 2.0])
+            velocity[rng.random(3) < 0.2] = float(rng.choice([0.0, -0.0]))
+            command = VelocityCommand(now, str(rng.choice(['base_link', 'odom'])), tuple(velocity.tolist()))
+            assert fast.submit(command, now) == reference.submit(command, now)
+        if rng.random() < 0.02:
+            gains = _random_settings(rng)['gains']
+            fast.set_gains(gains)
+            reference.set_gains(gains)
+        if rng.random() < 0.02:
+            limit = float(rng.choice([math.inf, 0.2, 1.0]))
+            fast.set_torque_limit(limit)
+            reference.set_torque_limit(limit)
+        dt = float(rng.choice([0.005, 0.005, 0.01, 0.0031, 0.3]))
+        now += round(dt * 1e9)
+        phi += float(rng.normal()) * 0.1
+        pose = None if rng.random() < 0.05 else phi
+        measured = rng.normal(size=3) * rng.choice([0.1, 3.0, 20.0])
+        a, b = fast.step(measured, now, pose, dt), reference.step(measured, now, pose, dt)
+        assert a.status is b.status and a.fault == b.fault is None
+        assert _bits(a.reference) == _bits(b.reference), k
+        for name, x, y in zip(a.pid._fields, a.pid, b.pid):
+            assert _bits(x) == _bits(y), (name, k)
+        assert a.wheel_speed_factor == b.wheel_speed_factor
+        assert_allclose(a.command, b.command, rtol=1e-12, atol=1e-15)
+        assert a.lyapunov == pytest.approx(b.lyapunov, rel=1e-12, abs=1e-300)
+        assert a.lyapunov_rate == pytest.approx(b.lyapunov_rate, rel=1e-9, abs=1e-9 * max(1.0, abs(b.lyapunov)))
+
+
+CI_BAGS = sorted(path.parent for path in
+                 (Path(__file__).resolve().parents[4] / 'tests' / 'data').glob('*/metadata.yaml'))
+
+
+@pytest.mark.parametrize('bag', CI_BAGS, ids=[bag.name for bag in CI_BAGS])
+def test_the_ci_bags_torques_come_out_bit_for_bit(bag) -> None:
+    """The recorded cmd_vel, joint states and odom yaw of each CI bag, fed as the lockstep node feeds them
+    (commands stamped <= the state, dt from the state stamps, the first 1 / control_rate), give the recorded
+    wheel torques in every bit (the live replay in tests/ checks the same end to end)."""
+    pytest.importorskip('omnibase_bag')
+    from omnibase_bag.reader import BagReader
+    from omnibase_bag.run_parameters import read_run_parameters
+    from omnibase_bag.series import read_series
+
+    from omnibase_control.controller_parameters import base_parameters, command_limits, pid_gains
+    run, values = read_series(BagReader(bag)), read_run_parameters(bag)['controller']
+    controller = WheelController(
+        base_parameters(values), pid_gains(values), limits=command_limits(values),
+        torque_limit=values['max_wheel_torque'], anti_windup=values['anti_windup'],
+        derivative_time_constant=values['derivative_time_constant'], command_timeout=values['cmd_vel_timeout'],
+        reject_linear_velocity=values['reject_linear_velocity'],
+        reject_angular_velocity=values['reject_angular_velocity'])
+    commands, joints, odom, torques = (run.get(name) for name in ('cmd_vel', 'joint_states', 'odom',
+                                                                   'wheel_torque_cmd'))
+    yaw = dict(zip(odom.stamp_ns.tolist(), odom['yaw'].tolist()))
+    recorded: dict[int, list[float]] = {}
+    for stamp, torque in zip(torques.stamp_ns.tolist(), torques['torque'].tolist()):
+        recorded.setdefault(stamp, torque)  # the first: the node's shutdown zero repeats the last stamp
+    pending = list(zip(commands.stamp_ns.tolist(), commands['twist'].tolist(), commands['fixed_frame'].tolist()))
+    previous, compared = None, 0
+    for stamp, rates in zip(joints.stamp_ns.tolist(), joints['velocity'].tolist()):
+        while pending and pending[0][0] <= stamp:
+            command_stamp, twist, fixed = pending.pop(0)
+            assert controller.submit(VelocityCommand(command_stamp, 'odom' if fixed else 'base_link',
+                                                     tuple(twist)), stamp) is None
+        dt = 1.0 / values['control_rate'] if previous is None else (stamp - previous) * 1e-9
+        previous = stamp
+        step = controller.step(rates, stamp, yaw.get(stamp), dt)
+        assert _bits(step.pid.torque) == _bits(recorded[stamp]), stamp
+        compared += 1
+    assert compared == len(recorded) > 200
+
+
+# ------------------------------------------------------------------ state that cannot be poisoned
+
+def _tracking(params, default_settings, offline, plant, velocity=(0.3, 0.1, 0.5), **overrides):
+    """A controller tracking ``velocity`` for 1 s on the model plant: (controller, loop, command)."""
+    controller = WheelController(params, **{**default_settings, **overrides})
+    loop = offline(controller, params, plant[0](params))
+    command = hold('base_link', velocity)
+    loop.run(1.0, command)
+    return controller, loop, command
+
+
+def _poisoned_step(controller, loop, rates) -> object:
+    """One step on absurd measured rates, the torque held over one period, as OfflineLoop does."""
+    now = loop.now_ns
+    controller.submit(VelocityCommand(now, 'base_link', (0.3, 0.1, 0.5)), now)
+    step = controller.step(rates, now, loop.state[2], loop.dt)
+    for _ in range(loop.substeps):
+        loop.integrator.step(loop.state, [0.0, 0.0, 0.0, *step.pid.torque])
+    loop.k += 1
+    return step
+
+
+@pytest.mark.parametrize('value', [1e19, 1e308, 3.4e38, math.nan, -math.inf], ids=str)
+def test_one_absurd_joint_state_is_refused_and_tracking_goes_on(params, default_settings, offline, plant, value):
+    """Regression (issue 15): one state with huge rates poisoned the integral and the D filter for good."""
+    controller, loop, command = _tracking(params, default_settings, offline, plant)
+    step = _poisoned_step(controller, loop, [value, 0.2, -value])
+    assert 'max_joint_rate' in step.fault and step.pid.torque == (0.0, 0.0, 0.0)
+    samples = loop.run(2.0, command)
+    assert all(s.step.fault is None and all(map(math.isfinite, s.step.pid.torque)) for s in samples)
+    assert_allclose(plant[1](params, samples[-1].state), (0.3, 0.1, 0.5), atol=0.01 * 0.5)
+
+
+@pytest.mark.parametrize('value', [1e19, 1e300], ids=str)
+def test_absurd_rates_within_a_raised_bound_cannot_poison_the_state(params, default_settings, offline, plant,
+                                                                   value):
+    """Believed huge rates (max_joint_rate raised to 1e307): the bounded integral and, where a value
+    overflows, the reset keep the state finite; the loop tracks again within 2 s."""
+    controller, loop, command = _tracking(params, default_settings, offline, plant, max_joint_rate=1e307)
+    step = _poisoned_step(controller, loop, [value, 0.2, -value])
+    assert (step.fault is None) == (value < 1e300)  # 1e300 / dt overflows the D term: reset, zero torque
+    samples = loop.run(2.0, command)
+    assert all(all(map(math.isfinite, s.step.pid.torque)) for s in samples)
+    assert all(abs(k * i) <= controller.torque_limit for s in samples for k, i in zip(GAINS.ki, s.step.pid.integral))
+    assert_allclose(plant[1](params, samples[-1].state), (0.3, 0.1, 0.5), atol=0.01 * 0.5)
+
+
+@pytest.mark.filterwarnings('ignore:overflow encountered')
+def test_non_finite_step_resets_and_reports(params) -> None:
+    """Every limit off and an absurd but finite command: E eta overflows; the step is zero, the state reset."""
+    controller = WheelController(params, GAINS)
+    controller.submit(VelocityCommand(0, 'base_link', (1e308, 1e308, 1e308)), 0)
+    step = controller.step((0.0, 0.0, 0.0), 0, 0.0, 0.005)
+    assert 'non-finite' in step.fault and step.pid.torque == (0.0, 0.0, 0.0)
+    controller.submit(VelocityCommand(1, 'base_link', (0.1, 0.0, 0.0)), 1)
+    after = controller.step((0.0, 0.0, 0.0), 1, 0.0, 0.005)
+    assert after.fault is None and after.status is CommandStatus.ACTIVE
+    assert_allclose(after.reference, chassis_to_wheel_rates(params, (0.1, 0.0, 0.0)), rtol=1e-12)
+
+
+@pytest.mark.parametrize('rates, dt', [((0.0, 0.0), 0.005), ('abc', 0.005), (None, 0.005), ((0.0, 0.0, 0.0), 0.0),
+                                       ((0.0, 0.0, 0.0), -1.0), ((0.0, 0.0, 0.0), math.nan),
+                                       ((0.0, 0.0, 0.0), 'x'), (np.zeros((3, 1)), 0.005)],
+                         ids=['two', 'string', 'none', 'dt-zero', 'dt-negative', 'dt-nan', 'dt-string', '3x1'])
+def test_malformed_step_inputs_give_a_fault_not_an_exception(params, default_settings, rates, dt) -> None:
+    controller = WheelController(params, **default_settings)
+    step = controller.step(rates, 0, 0.0, dt)
+    assert step.fault and step.pid.torque == (0.0, 0.0, 0.0)
+    assert controller.step((0.1, 0.2, 0.3), 5_000_000, 0.0, 0.005).fault is None
+
+
+def test_absurd_gains_are_refused_and_the_old_ones_kept(params, default_settings) -> None:
+    from omnibase_model.exceptions import ParameterError
+    controller = WheelController(params, **default_settings)
+    with pytest.raises(ParameterError, match="'kd'"):
+        controller.set_gains(PidGains(kp=0.7, ki=8.75, kd=1e308))
+    assert controller.gains == default_settings['gains']
+    with pytest.raises(ParameterError, match='max_joint_rate'):
+        WheelController(params, GAINS, max_joint_rate=math.inf)
+    with pytest.raises(ParameterError, match='max_dt'):
+        controller.set_max_dt(0.0)
+
+
+@pytest.mark.parametrize('max_dt', [0.02, 10.0], ids=['clamped', 'old-rule'])
+def test_a_stall_costs_no_more_torque_than_its_tracking_error(params, default_settings, offline, plant, max_dt):
+    """Regression (issue 15): after a 1.5 s stall (zero torque, the base coasting on at its velocity, the
+    teleop's last command now stale) the first step braked at once: the limiter moved 1.5 s worth of
+    deceleration in one step and the torque saturated (the old rule, kept here as max_dt = 10 s). With
+    max_dt the limiter moves max_dt worth and the integral takes e max_dt."""
+    controller, loop, command = _tracking(params, default_settings, offline, plant, (0.3, 0.1, 0.0), max_dt=max_dt)
+    before = loop.run(0.005, command)[-1].step
+    for _ in range(1500):  # 1.5 s of physics with zero torque while the controller is stopped
+        loop.integrator.step(loop.state, [0.0] * 6)
+    assert_allclose(plant[1](params, loop.state), (0.3, 0.1, 0.0), atol=1e-3)  # still tracking, no spin
+    step = controller.step(plant[2](params, loop.state), loop.now_ns + 1_500_000_000, loop.state[2], 1.505)
+    assert step.status is CommandStatus.TIMED_OUT and step.fault is None
+    if max_dt > 1.505:
+        assert any(step.pid.saturated) and max(map(abs, step.pid.torque)) == controller.torque_limit  # the spike
+        return
+    braking = default_settings['limits'].max_linear_acceleration * max_dt  # m/s of deceleration in one step
+    assert math.hypot(*before.command[:2]) - math.hypot(*step.command[:2]) == pytest.approx(braking, rel=1e-9)
+    assert_allclose(step.pid.integral, np.add(before.pid.integral, np.multiply(step.pid.error, max_dt)),
+                    rtol=1e-9, atol=1e-15)
+    assert not any(step.pid.saturated)

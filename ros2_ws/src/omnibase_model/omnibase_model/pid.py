@@ -188,7 +188,7 @@ class _SampledPid:
         is clipped to the new bound |K_I theta~| <= limit."""
         limit_value = torque_limit.tolist() if isinstance(torque_limit, np.ndarray) else torque_limit
         self._limit = _positive_triple('torque_limit', limit_value, allow_inf=True)
-        self._update_bound()
+        self._derive_constants()
 
     def set_gains(self, gains: PidGains) -> None:
         """Switch gains without a jump of the integral term: theta~ *= K_I,old / K_I,new."""
@@ -197,7 +197,7 @@ class _SampledPid:
         old, new = self._gains.ki, gains.ki
         self._integral = tuple(theta * k_old / k_new for theta, k_old, k_new in zip(self._integral, old, new))
         self._gains = gains
-        self._update_bound()
+        self._derive_constants()
 
     def reset(self) -> None:
         """Forget the integral, the derivative filter and the previous measurement."""
@@ -210,8 +210,9 @@ class _SampledPid:
         sample), for a gap after which it would mean nothing (a stall)."""
         self._previous = None
 
-    def _update_bound(self) -> None:
-        """The integral bound limit / K_I of the current gains and limit; the held integral clipped to it."""
+    def _derive_constants(self) -> None:
+        """What the law takes from the gains and the limit (-K_P, the integral bound limit / K_I with
+        anti-windup), and the held integral clipped to that bound."""
         g = self._gains
         self._bound = tuple(limit / ki if self._anti_windup else math.inf for limit, ki in zip(self._limit, g.ki))
         self._integral = tuple(min(max(theta, -b), b) for theta, b in zip(self._integral, self._bound))

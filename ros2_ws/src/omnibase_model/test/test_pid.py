@@ -15,7 +15,10 @@ from omnibase_model.kinematics import input_matrix, input_matrix_rate, world_to_
 from omnibase_model.newton import mass_matrix, newton_dynamics
 from omnibase_model.parameters import BaseParameters
 from omnibase_model.pid import (
+    MAX_GAINS,
     PidGains,
+    PidOutput,
+    ScalarWheelVelocityPid,
     WheelVelocityPid,
     closed_loop_derivative,
     lyapunov,
@@ -296,8 +299,12 @@ def test_scalar_gains_broadcast() -> None:
         ('kp', 'fast'),
         ('ki', True),
         ('kd', None),
+        ('kd', 1e308),
+        ('kp', (1.0, MAX_GAINS['kp'] * 1.01, 1.0)),
+        ('ki', 3.4e38),
     ],
-    ids=['zero', 'negative', 'inf', 'nan', 'two-entries', 'negative-entry', 'string', 'bool', 'none'],
+    ids=['zero', 'negative', 'inf', 'nan', 'two-entries', 'negative-entry', 'string', 'bool', 'none', 'kd-1e308',
+         'kp-above-bound', 'ki-3.4e38'],
 )
 def test_gain_validation_names_the_field(field: str, value: object) -> None:
     kwargs: dict[str, object] = {'kp': 1.0, 'ki': 1.0, 'kd': 1.0, field: value}
@@ -318,3 +325,90 @@ def test_controller_options_are_validated() -> None:
         pid.update(np.zeros(3), np.zeros(3), 0.0)
     with pytest.raises(InputError, match="'measured_rates'"):
         pid.update(np.zeros(2), np.zeros(3), 0.01)
+
+
+# --------------------------------------------------------------------------- the float form, bounds
+
+
+def _bits(values) -> bytes:
+    return np.asarray(values, dtype=float).tobytes()
+
+
+@pytest.mark.parametrize('seed', range(4))
+def test_scalar_law_equals_the_numpy_law_bit_for_bit(seed: int) -> None:
+    """ScalarWheelVelocityPid against WheelVelocityPid: every output float's bits, over random gains,
+    limits (saturation), anti-windup on and off, filters, steps, restarts, gain and limit changes."""
+    rng = np.random.default_rng(100 + seed)
+
+    def gains() -> PidGains:
+        return PidGains(kp=tuple(rng.uniform(0.05, 3.0, 3)), ki=tuple(rng.uniform(0.5, 30.0, 3)),
+                        kd=tuple(rng.uniform(1e-4, 0.02, 3)))
+
+    saturated = 0
+    for _ in range(40):
+        settings = dict(torque_limit=float(rng.choice([math.inf, 0.05, 0.4, 2.0])),
+                        anti_windup=bool(rng.integers(2)),
+                        derivative_time_constant=float(rng.choice([0.0, 0.005, 0.05])))
+        first = gains()
+        reference, scalar = WheelVelocityPid(first, **settings), ScalarWheelVelocityPid(first, **settings)
+        for k in range(150):
+            measured = rng.normal(size=3) * rng.choice([0.01, 1.0, 20.0])
+            target = np.where(rng.random(3) < 0.2, 0.0, rng.normal(size=3) * 5.0)  # exact zeros too
+            dt = float(rng.choice([0.001, 0.005, 0.01, 0.0137]))
+            event = rng.random()
+            if event < 0.02:
+                new = gains()
+                reference.set_gains(new)
+                scalar.set_gains(new)
+            elif event < 0.04:
+                limit = float(rng.choice([math.inf, 0.1, 1.0]))
+                reference.set_torque_limit(limit)
+                scalar.set_torque_limit(limit)
+            elif event < 0.06:
+                reference.forget_previous_sample()
+                scalar.forget_previous_sample()
+            expected = reference.update(measured, target, dt)
+            got = scalar.update(tuple(measured.tolist()), tuple(target.tolist()), dt)
+            for name, a, b in zip(PidOutput._fields, expected, got):
+                assert _bits(a) == _bits(b), (name, k, a, b)
+            saturated += bool(expected.saturated.any())
+    assert saturated > 1000  # saturation and anti-windup were exercised
+
+
+def test_integral_term_never_exceeds_the_torque_limit_with_anti_windup() -> None:
+    """|K_I theta~| <= limit with anti-windup at every step; without it theta~ is the plain sum of e dt.
+
+    The measured rate ramps up towards a reference far above it, against a strong D term on the rising
+    rate that opposes the integral term's torque.
+    """
+    gains, limit, dt, n = PidGains(kp=0.01, ki=5.0, kd=10.0), 1.0, 0.01, 300
+    bounded = WheelVelocityPid(gains, torque_limit=limit)
+    free = WheelVelocityPid(gains, torque_limit=limit, anti_windup=False)
+    for k in range(n):
+        measured = np.full(3, 0.01 * k)  # d = 1 rad/s^2 after the first step
+        out = bounded.update(measured, np.full(3, 10.0), dt)
+        assert np.all(np.abs(np.asarray(gains.ki) * out.integral) <= limit)
+        unbounded = free.update(measured, np.full(3, 10.0), dt).integral
+    assert_allclose(np.asarray(gains.ki) * out.integral, -limit, rtol=1e-12)  # held at the bound
+    expected = dt * sum(0.01 * k - 10.0 for k in range(n))  # the plain sum of e dt
+    assert unbounded[0] == pytest.approx(expected, rel=1e-12) and abs(gains.ki[0] * expected) > 100 * limit
+
+
+def test_lowering_the_limit_clips_the_held_integral() -> None:
+    pid = WheelVelocityPid(PidGains(kp=0.1, ki=10.0, kd=1e-4), torque_limit=2.0)
+    for _ in range(100):
+        pid.update([0.5, -0.5, 0.5], np.zeros(3), 0.01)  # integrates until the torque saturates
+    assert np.all(np.abs(pid.integral) * 10.0 > 1.5)
+    pid.set_torque_limit(0.1)
+    assert_allclose(np.abs(pid.integral) * 10.0, [0.1, 0.1, 0.1], rtol=1e-12)
+
+
+def test_forgetting_the_previous_sample_restarts_the_difference_quotient() -> None:
+    """After forget_previous_sample the next D estimate only decays, d = d_prev (1 - dt / (T_f + dt))."""
+    tf, dt = 0.02, 0.01
+    pid = WheelVelocityPid(PidGains(1.0, 1.0, 0.01), derivative_time_constant=tf)
+    pid.update([0.0, 0.0, 0.0], np.zeros(3), dt)
+    before = pid.update([1.0, -2.0, 3.0], np.zeros(3), dt).derivative  # a real rate: 100, -200, 300 filtered
+    pid.forget_previous_sample()
+    after = pid.update([50.0, 50.0, 50.0], np.zeros(3), dt).derivative  # a jump that must not count
+    assert_allclose(after, before * (1.0 - dt / (tf + dt)), rtol=1e-12)

@@ -1,0 +1,100 @@
+"""Cost of one control step (``WheelController.submit`` + ``step``, no ROS) against the numpy reference.
+
+Prints microseconds per step for the float form (:class:`WheelController`) and for the readable numpy
+form (:class:`ReferenceWheelController`, the model's functions composed as written, which is what
+``WheelController`` was before) run in the same process, the ratio, the median of several repeats and
+the load average. Default gains and limits of the controller node; three cases:
+
+- ``chassis, held``: a chassis-frame command re-sent every period, after its ramp (the usual teleop);
+- ``chassis, ramp``: a new command every period, so the acceleration limiter always acts;
+- ``odom, spinning``: a fixed-frame command while the chassis turns (G(q)^T with a new yaw each step).
+
+The two forms' torques are compared bit for bit first, so the figures are for the same computation.
+
+Run: ``source env.sh && python3 benchmarks/control_step.py [--repeats N]``.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from omnibase_control.commands import VelocityCommand
+from omnibase_control.controller_parameters import CONTROLLER_PARAMETERS, command_limits, pid_gains
+from omnibase_control.wheel_controller import ReferenceWheelController, WheelController
+from omnibase_model.parameters import BaseParameters
+
+PERIOD_NS = 5_000_000  # 200 Hz, the node's default control rate
+Case = Callable[[int], tuple[VelocityCommand, float]]
+
+
+def _held(k: int) -> tuple[VelocityCommand, float]:
+    return VelocityCommand(k * PERIOD_NS, 'base_link', (0.2, 0.0, 0.3)), 0.0
+
+
+def _ramp(k: int) -> tuple[VelocityCommand, float]:
+    return VelocityCommand(k * PERIOD_NS, 'base_link', (0.5 * (-1) ** (k // 200), 0.3, 0.0)), 0.0
+
+
+def _spinning(k: int) -> tuple[VelocityCommand, float]:
+    return VelocityCommand(k * PERIOD_NS, 'odom', (0.3, 0.0, 1.5)), 0.0075 * k
+
+
+CASES: dict[str, Case] = {'chassis, held': _held, 'chassis, ramp': _ramp, 'odom, spinning': _spinning}
+
+
+def _controller(cls: type) -> WheelController:
+    values = {spec.name: spec.default for spec in CONTROLLER_PARAMETERS}
+    return cls(BaseParameters(), pid_gains(values), limits=command_limits(values),
+               torque_limit=values['max_wheel_torque'], anti_windup=values['anti_windup'],
+               derivative_time_constant=values['derivative_time_constant'],
+               command_timeout=values['cmd_vel_timeout'], reject_linear_velocity=values['reject_linear_velocity'],
+               reject_angular_velocity=values['reject_angular_velocity'])
+
+
+def _run(controller: WheelController, case: Case, start: int, steps: int) -> list:
+    rates = np.array([0.1, -0.2, 0.1])
+    torques = []
+    for k in range(start, start + steps):
+        command, phi = case(k)
+        controller.submit(command, command.stamp_ns)
+        torques.append(controller.step(rates, command.stamp_ns, phi, 0.005).pid.torque)
+    return torques
+
+
+def seconds_per_step(cls: type, case: Case, steps: int, repeats: int) -> float:
+    """Median over ``repeats`` of the mean wall time of one submit + step (s), after 300 warm-up steps."""
+    controller = _controller(cls)
+    _run(controller, case, 0, 300)
+    times, start = [], 300
+    for _ in range(repeats):
+        began = time.perf_counter()
+        _run(controller, case, start, steps)
+        times.append((time.perf_counter() - began) / steps)
+        start += steps
+    return statistics.median(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--repeats', type=int, default=7, help='timed repeats per form and case (median)')
+    args = parser.parse_args()
+    print(f'one control step (submit + step, no ROS), median of {args.repeats}; '
+          f'load average {" ".join(f"{x:.2f}" for x in os.getloadavg())} on {os.cpu_count()} cores')
+    for name, case in CASES.items():
+        fast = _run(_controller(WheelController), case, 0, 1000)
+        reference = _run(_controller(ReferenceWheelController), case, 0, 1000)
+        assert np.array(fast).tobytes() == np.array(reference).tobytes(), f'{name}: the two forms differ'
+        t_fast = seconds_per_step(WheelController, case, 5000, args.repeats)
+        t_reference = seconds_per_step(ReferenceWheelController, case, 300, args.repeats)
+        print(f'  {name:15s}: {1e6 * t_fast:6.1f} us float form, {1e6 * t_reference:6.1f} us numpy reference, '
+              f'{t_reference / t_fast:5.1f}x')
+    print(f'load average after: {" ".join(f"{x:.2f}" for x in os.getloadavg())}')
+
+
+if __name__ == '__main__':
+    main()
