@@ -210,7 +210,7 @@ def _random_settings(rng: np.random.Generator) -> dict:
                 max_dt=0.05)
 
 
-@pytest.mark.parametrize('seed', range(6))
+@pytest.mark.parametrize('seed', range(8))
 def test_float_step_equals_the_numpy_reference_bit_for_bit(params, seed: int) -> None:
     """WheelController against ReferenceWheelController (the model's numpy functions): torques, references
     and PID outputs equal in every bit; eta* and V to round-off. Random commands in both frames (with exact
@@ -218,9 +218,10 @@ def test_float_step_equals_the_numpy_reference_bit_for_bit(params, seed: int) ->
     irregular and sometimes a stall, gain and limit changes."""
     from omnibase_control.wheel_controller import ReferenceWheelController
     rng = np.random.default_rng(200 + seed)
-    settings = _random_settings(rng)
+    settings = {**_random_settings(rng), 'anti_windup': seed % 2 == 0,
+                'torque_limit': (math.inf, 0.3, 0.3, 1.0)[seed % 4]}  # each option with saturation
     fast, reference = WheelController(params, **settings), ReferenceWheelController(params, **settings)
-    now, phi = 0, 0.3
+    now, phi, saturated = 0, 0.3, 0
     for k in range(400):
         if rng.random() < 0.15:
             velocity = rng.normal(size=3) * rng.choice([0.05, 0.5, 2.0])
@@ -249,6 +250,8 @@ def test_float_step_equals_the_numpy_reference_bit_for_bit(params, seed: int) ->
         assert_allclose(a.command, b.command, rtol=1e-12, atol=1e-15)
         assert a.lyapunov == pytest.approx(b.lyapunov, rel=1e-12, abs=1e-300)
         assert a.lyapunov_rate == pytest.approx(b.lyapunov_rate, rel=1e-9, abs=1e-9 * max(1.0, abs(b.lyapunov)))
+        saturated += any(a.pid.saturated)
+    assert saturated > 20
 
 
 CI_BAGS = sorted(path.parent for path in
