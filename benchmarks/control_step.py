@@ -1,6 +1,6 @@
 """Cost of one control step (``WheelController.submit`` + ``step``, no ROS) against the numpy reference.
 
-Prints microseconds per step for the float form (:class:`WheelController`) and for the readable numpy
+Prints microseconds of CPU time (and wall time) per step for the float form (:class:`WheelController`) and for the readable numpy
 form (:class:`ReferenceWheelController`, the model's functions composed as written, which is what
 ``WheelController`` was before) run in the same process, the ratio, the median of several repeats and
 the load average. Default gains and limits of the controller node; three cases:
@@ -66,17 +66,19 @@ def _run(controller: WheelController, case: Case, start: int, steps: int) -> lis
     return torques
 
 
-def seconds_per_step(cls: type, case: Case, steps: int, repeats: int) -> float:
-    """Median over ``repeats`` of the mean wall time of one submit + step (s), after 300 warm-up steps."""
+def seconds_per_step(cls: type, case: Case, steps: int, repeats: int) -> tuple[float, float]:
+    """Medians over ``repeats`` of the mean CPU time and wall time of one submit + step (s), after 300
+    warm-up steps. The CPU time (this process's) is the one other processes on the machine disturb less."""
     controller = _controller(cls)
     _run(controller, case, 0, 300)
-    times, start = [], 300
+    cpu, wall, start = [], [], 300
     for _ in range(repeats):
-        began = time.perf_counter()
+        cpu0, wall0 = time.process_time(), time.perf_counter()
         _run(controller, case, start, steps)
-        times.append((time.perf_counter() - began) / steps)
+        cpu.append((time.process_time() - cpu0) / steps)
+        wall.append((time.perf_counter() - wall0) / steps)
         start += steps
-    return statistics.median(times)
+    return statistics.median(cpu), statistics.median(wall)
 
 
 def main() -> None:
@@ -89,10 +91,11 @@ def main() -> None:
         fast = _run(_controller(WheelController), case, 0, 1000)
         reference = _run(_controller(ReferenceWheelController), case, 0, 1000)
         assert np.array(fast).tobytes() == np.array(reference).tobytes(), f'{name}: the two forms differ'
-        t_fast = seconds_per_step(WheelController, case, 5000, args.repeats)
-        t_reference = seconds_per_step(ReferenceWheelController, case, 300, args.repeats)
-        print(f'  {name:15s}: {1e6 * t_fast:6.1f} us float form, {1e6 * t_reference:6.1f} us numpy reference, '
-              f'{t_reference / t_fast:5.1f}x')
+        (cpu_fast, wall_fast) = seconds_per_step(WheelController, case, 5000, args.repeats)
+        (cpu_reference, wall_reference) = seconds_per_step(ReferenceWheelController, case, 300, args.repeats)
+        print(f'  {name:15s}: float form {1e6 * cpu_fast:6.1f} us CPU ({1e6 * wall_fast:6.1f} wall), numpy '
+              f'reference {1e6 * cpu_reference:6.1f} us CPU ({1e6 * wall_reference:6.1f} wall): '
+              f'{cpu_reference / cpu_fast:5.1f}x')
     print(f'load average after: {" ".join(f"{x:.2f}" for x in os.getloadavg())}')
 
 

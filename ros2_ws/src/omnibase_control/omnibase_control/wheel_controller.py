@@ -353,8 +353,9 @@ class WheelController:
         w1, w2, w3 = measured
         (a, b, c), (d, e, f), (g, h, i) = self._inverse_rows
         vx, vy, w = a * w1 + b * w2 + c * w3, d * w1 + e * w2 + f * w3, g * w1 + h * w2 + i * w3  # (1)
-        k1, k2, k3 = self._pid.gains.ki
-        c1, c2, c3 = self._pid.gains.kd
+        gains = self._pid.gains
+        k1, k2, k3 = gains.ki
+        c1, c2, c3 = gains.kd
         i1, i2, i3 = output.integral
         e1, e2, e3 = output.error
         return 0.5 * (k1 * i1 * i1 + k2 * i2 * i2 + k3 * i3 * i3 + c1 * e1 * e1 + c2 * e2 * e2 + c3 * e3 * e3

@@ -211,12 +211,13 @@ class _SampledPid:
         self._previous = None
 
     def _derive_constants(self) -> None:
-        """What the law takes from the gains and the limit (-K_P, the integral bound limit / K_I with
-        anti-windup), and the held integral clipped to that bound."""
+        """What the law takes from the gains and the limit (the integral bound limit / K_I with
+        anti-windup, and -K_P, K_I, K_D, limit, bound in one tuple for the float form), and the held
+        integral clipped to that bound."""
         g = self._gains
         self._bound = tuple(limit / ki if self._anti_windup else math.inf for limit, ki in zip(self._limit, g.ki))
         self._integral = tuple(min(max(theta, -b), b) for theta, b in zip(self._integral, self._bound))
-        self._negative_kp = tuple(-k for k in g.kp)
+        self._constants = (*(-k for k in g.kp), *g.ki, *g.kd, *self._limit, *self._bound)
 
 
 class WheelVelocityPid(_SampledPid):
@@ -307,15 +308,11 @@ class ScalarWheelVelocityPid(_SampledPid):
             d2 = d2 + gain * ((m2 - p2) / dt - d2)
             d3 = d3 + gain * ((m3 - p3) / dt - d3)
         h1, h2, h3 = self._integral
-        b1, b2, b3 = self._bound
+        n1, n2, n3, k1, k2, k3, c1, c2, c3, l1, l2, l3, b1, b2, b3 = self._constants
         i1 = min(max(h1 + e1 * dt, -b1), b1)  # the integral bound |K_I theta~| <= limit
         i2 = min(max(h2 + e2 * dt, -b2), b2)
         i3 = min(max(h3 + e3 * dt, -b3), b3)
-        n1, n2, n3 = self._negative_kp
-        k1, k2, k3 = self._gains.ki
-        c1, c2, c3 = self._gains.kd
         u1, u2, u3 = n1 * e1 - k1 * i1 - c1 * d1, n2 * e2 - k2 * i2 - c2 * d2, n3 * e3 - k3 * i3 - c3 * d3  # Sec. IV
-        l1, l2, l3 = self._limit
         s1, s2, s3 = abs(u1) > l1, abs(u2) > l2, abs(u3) > l3
         if self._anti_windup:  # hold where the integration deepens the saturation (stays saturated)
             if s1 and u1 * e1 < 0.0:
