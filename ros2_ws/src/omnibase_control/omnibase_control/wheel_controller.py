@@ -297,7 +297,7 @@ class WheelController:
         ``phi`` (rad) is needed for fixed-frame commands; None (or a non-finite value) when no pose
         is known. Bad data gives a step with zero torque and a ``fault``, never an exception.
         """
-        if phi is not None and not math.isfinite(phi):
+        if phi is not None and not (isinstance(phi, (int, float)) and math.isfinite(phi)):
             phi = None
         measured, dt, fault = self._inputs(measured_rates, dt)
         if fault is not None:

@@ -109,10 +109,11 @@ def test_stale_nan_and_absurd_commands_are_refused(params, default_settings) -> 
     assert controller.submit(VelocityCommand(now - 400_000_000, 'base_link', (0.1, 0.0, 0.0)), now) is None
 
 
-def test_fixed_frame_command_needs_the_pose(params, default_settings) -> None:
+@pytest.mark.parametrize('phi', [None, math.nan, math.inf, 'north'], ids=str)
+def test_fixed_frame_command_needs_the_pose(params, default_settings, phi) -> None:
     controller = WheelController(params, **default_settings)
     controller.submit(VelocityCommand(0, 'odom', (0.2, 0.0, 0.0)), 0)
-    assert controller.step(np.zeros(3), 0, None, 0.005).status is CommandStatus.NO_POSE
+    assert controller.step(np.zeros(3), 0, phi, 0.005).status is CommandStatus.NO_POSE
 
 
 def test_strafe_while_spinning_follows_the_fixed_frame_velocity(params, default_settings, offline, plant) -> None:
