@@ -47,6 +47,7 @@
     # --- frames and odometry
     frame_prefix: ""          # read-only; prepended to odom, base_link and the wheel joint names
     publish_tf: true          # read-only; odom -> base_link on /tf (when tf2_msgs is installed)
+    publish_wheel_tf: true    # read-only; and base_link -> wheel_i_link (false: robot_state_publisher does it)
     pose_covariance_diagonal: [0.001, 0.001, 0.001, 0.001, 0.001, 0.01]   # x, y, z, roll, pitch, yaw
     twist_covariance_diagonal: [0.001, 0.001, 0.001, 0.001, 0.001, 0.01]  # vx, vy, vz, wx, wy, wz
 

@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 from omnibase_ros.cdr import ENCAPSULATION, CdrLayout
+from omnibase_ros.transforms import Joint, TransformMessage
 from .simulation import Snapshot
 
 __all__ = ['JOINT_NAMES', 'StateMessages', 'StatePayloads', 'clock_bytes', 'covariance_matrix']
@@ -46,14 +47,14 @@ class StatePayloads(NamedTuple):
     rolling_forces: bytes
     """omnibase_msgs/RollingForces."""
     transform: bytes | None
-    """tf2_msgs/TFMessage with the one transform odom -> base_link (None unless asked for)."""
+    """tf2_msgs/TFMessage: odom -> base_link, then base_link -> each wheel link (None unless asked for)."""
 
 
 class StateMessages:
     """Layouts and constant parts of one simulator's odom, joint_states, energy, rolling_forces, /tf."""
 
     def __init__(self, frame_prefix: str, pose_covariance: Sequence[float],
-                 twist_covariance: Sequence[float]) -> None:
+                 twist_covariance: Sequence[float], wheel_joints: Sequence[Joint] = ()) -> None:
         odom_frame, base_frame = frame_prefix + 'odom', frame_prefix + 'base_link'
 
         layout = CdrLayout().stamp()  # nav_msgs/Odometry
@@ -79,11 +80,7 @@ class StateMessages:
         self._rolling_frame = layout.string(odom_frame)
         self._rolling_forces = layout.values('d', 3 + 3 + 6).build()
 
-        layout = CdrLayout()  # tf2_msgs/TFMessage of one geometry_msgs/TransformStamped
-        self._transform_count = layout.count(1)
-        layout.stamp()
-        self._transform_frames = (*layout.string(odom_frame), *layout.string(base_frame))
-        self._transform = layout.values('d', 3 + 4).build()
+        self._transform = TransformMessage(odom_frame, base_frame, wheel_joints)
 
     def set_covariances(self, pose_covariance: Sequence[float], twist_covariance: Sequence[float]) -> None:
         """Diagonals (6 values each) of the odometry pose and twist covariances."""
@@ -111,7 +108,6 @@ class StateMessages:
             rolling_forces=self._rolling_forces.pack(
                 ENCAPSULATION, *stamp, *self._rolling_frame, *seen.multipliers, *seen.traction_forces,
                 fx, fy, 0.0, 0.0, 0.0, tz),
-            transform=self._transform.pack(
-                ENCAPSULATION, *self._transform_count, *stamp, *self._transform_frames, x, y, 0.0,
-                0.0, 0.0, qz, qw) if transform else None,
+            transform=self._transform.pack(*stamp, x, y, qz, qw, snap.wheel_angles)
+            if transform else None,
         )

@@ -94,6 +94,9 @@ SIMULATOR_PARAMETERS: tuple[ParameterSpec, ...] = PHYSICAL_PARAMETERS + (
                   read_only=True),
     ParameterSpec('publish_tf', bool, True, 'broadcast odom -> base_link on /tf (when tf2_msgs exists)',
                   read_only=True),
+    ParameterSpec('publish_wheel_tf', bool, True,
+                  'with publish_tf, also base_link -> wheel_i_link from the wheel angles on /tf; false when '
+                  'robot_state_publisher does it from robot_description and joint_states', read_only=True),
     ParameterSpec('pose_covariance_diagonal', list, [0.001, 0.001, 0.001, 0.001, 0.001, 0.01],
                   'odom pose covariance diagonal (x, y, z, roll, pitch, yaw)',
                   minimum=0.0, maximum=1e12, check=_six_values),

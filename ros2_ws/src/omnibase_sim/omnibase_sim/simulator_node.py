@@ -39,11 +39,14 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock as ClockMessage
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from .commands import validate_torque, validate_wrench
+from .description import urdf, wheel_joints
 from .diagnostics import RateWindow
 from .messages import StateMessages, clock_bytes
 from .pacing import Pacer
@@ -86,7 +89,8 @@ class SimulatorNode(Node):
                                command_timeout=p['command_timeout'],
                                pose=(p['initial_x'], p['initial_y'], p['initial_yaw']))
         self._messages = StateMessages(p['frame_prefix'], p['pose_covariance_diagonal'],
-                                       p['twist_covariance_diagonal'])
+                                       p['twist_covariance_diagonal'],
+                                       wheel_joints(params, p['frame_prefix']) if p['publish_wheel_tf'] else ())
 
         self._lock = threading.Condition()
         self._wake = threading.Event()
@@ -108,6 +112,9 @@ class SimulatorNode(Node):
         self._rolling_pub = self.create_publisher(RollingForces, 'rolling_forces', STREAM_DEPTH)
         self._joint_pub = self.create_publisher(JointState, 'joint_states', STREAM_DEPTH)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._description_pub = self.create_publisher(  # latched, as robot_state_publisher's
+            String, 'robot_description', QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self._description_pub.publish(String(data=urdf(params, p['frame_prefix'])))
         # Running free, the physics thread takes the commands itself at each step; in lockstep the
         # executor delivers them, so that the physics thread can sleep until the awaited one.
         self._command_sub = self.create_subscription(
