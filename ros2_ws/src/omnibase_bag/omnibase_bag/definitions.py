@@ -6,12 +6,14 @@ followed by every dependency's ``.msg``, each after a line of 80 ``=`` and a lin
 ``MSG: dep_pkg/DepType``.  The dependencies of a text are its non-primitive field types (a type
 without a package takes the package of the text), visited in sorted order, depth first, each
 once.  A type without a ``.msg`` file falls back to its ``.idl`` files (encoding ``ros2idl``,
-``IDL:`` lines); a type with neither gets an empty definition, as rosbag2 does.
+``IDL:`` lines); a type with neither gets an empty definition, as rosbag2 does.  Texts given as
+``fallback_texts`` stand in for ``.msg`` files that are not installed (the live view's derived
+/tf: tf2_msgs is not among the PyPI wheels, its dependencies are).
 """
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import NamedTuple
 
@@ -52,8 +54,10 @@ def package_share(package: str) -> Path:
 class DefinitionSource:
     """Builds and caches the full definition text of message types from installed files."""
 
-    def __init__(self, share_directory: ShareLocator = package_share) -> None:
+    def __init__(self, share_directory: ShareLocator = package_share,
+                 fallback_texts: Mapping[str, str] | None = None) -> None:
         self._share_directory = share_directory
+        self._fallback_texts = dict(fallback_texts or {})  # 'pkg/msg/Type' -> .msg text
         self._specs: dict[tuple[str, str], tuple[str, list[str]]] = {}
 
     def definition(self, type_name: str) -> MessageDefinition:
@@ -96,7 +100,9 @@ class DefinitionSource:
                 path = self._share_directory(package) / 'msg' / f'{name}.{extension}'
                 text = path.read_text()
             except (LookupError, OSError) as error:
-                raise _DefinitionNotFound(type_name) from error
+                text = self._fallback_texts.get(f'{package}/msg/{name}') if extension == 'msg' else None
+                if text is None:
+                    raise _DefinitionNotFound(type_name) from error
             self._specs[key] = (text, _dependencies(text, package, extension))
         return self._specs[key]
 
