@@ -1,0 +1,282 @@
+"""The live view, seen by a WebSocket client as the Foxglove app sees it.
+
+The installed simulator, controller and live_view run as processes; the test node publishes
+cmd_vel and takes odom and joint_states itself.  A WebSocket client offering the app's
+subprotocols reads the advertisements, subscribes, and decodes the CDR it gets with a decoder
+built from the advertised ros2msg schema (mcap_ros2, not rclpy): odom equals what the simulator
+published at the same stamp, and /tf (derived by the live view here, where tf2_msgs is missing)
+equals odom and yourdfpy's forward kinematics of the robot_description that came over the same
+connection, at the joint angles of the same stamp.
+"""
+from __future__ import annotations
+
+import io
+import json
+import re
+import socket
+import struct
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+
+pytest.importorskip('foxglove')
+websockets_client = pytest.importorskip('websockets.sync.client')
+yourdfpy = pytest.importorskip('yourdfpy')
+dynamic = pytest.importorskip('mcap_ros2._dynamic')
+
+from geometry_msgs.msg import TwistStamped  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from omnibase_bag import live_layout  # noqa: E402
+from omnibase_bag.live_layout import layout_topics  # noqa: E402
+from omnibase_bag.live_view import LIVE_TOPICS  # noqa: E402
+from omnibase_model import BaseParameters  # noqa: E402
+from omnibase_sim.description import urdf  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
+
+from ros_harness import ROOT, Collector, NodeProcess, spin_until  # noqa: E402
+
+SUBPROTOCOLS = ['foxglove.sdk.v1', 'foxglove.websocket.v1']  # what the Foxglove app offers
+LAYOUT = ROOT / 'ros2_ws' / 'src' / 'omnibase_bag' / 'docs' / 'live_view_layout.json'
+SUITE_TOPICS = {'/' + name.lstrip('/') for name in LIVE_TOPICS.split()}
+MESSAGE_DATA = 0x01  # server binary opcode: uint32 subscription id, uint64 log time, payload
+
+pytestmark = pytest.mark.filterwarnings('ignore:connect\\(\\) must be used as a context manager:DeprecationWarning')
+
+
+def _port_of(process: NodeProcess, timeout: float = 20.0) -> int:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        match = re.search(r'live view on ws://[0-9.]+:(\d+)', process.output())
+        if match:
+            return int(match.group(1))
+        assert process.running(), process.output()
+        time.sleep(0.05)
+    raise AssertionError(f'live_view logged no address:\n{process.output()}')
+
+
+class FoxgloveClient:
+    """A minimal client of the Foxglove WebSocket protocol."""
+
+    def __init__(self, port: int) -> None:
+        self.ws = websockets_client.connect(f'ws://127.0.0.1:{port}', subprotocols=SUBPROTOCOLS, proxy=None,
+                                            open_timeout=10)
+        self.channels: dict[str, dict] = {}
+        self.received: dict[int, list[tuple[int, bytes]]] = {}
+        self.texts: list[dict] = []
+
+    def pump(self, until: Callable[[], bool], timeout: float = 20.0, node=None) -> bool:
+        """Read messages until ``until()`` holds or ``timeout`` s pass, spinning ``node`` meanwhile."""
+        deadline = time.monotonic() + timeout
+        while not until():
+            if node is not None:
+                rclpy.spin_once(node, timeout_sec=0.0)
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return False
+            try:
+                message = self.ws.recv(timeout=min(left, 0.5))
+            except TimeoutError:
+                continue
+            if isinstance(message, str):
+                op = json.loads(message)
+                self.texts.append(op)
+                if op['op'] == 'advertise':
+                    self.channels.update({channel['topic']: channel for channel in op['channels']})
+                elif op['op'] == 'unadvertise':
+                    gone = set(op['channelIds'])
+                    self.channels = {t: c for t, c in self.channels.items() if c['id'] not in gone}
+            else:
+                opcode, subscription, log_time = struct.unpack_from('<BIQ', message)
+                assert opcode == MESSAGE_DATA
+                self.received.setdefault(subscription, []).append((log_time, message[13:]))
+        return True
+
+    def subscribe(self, topics: list[str]) -> dict[str, int]:
+        """Subscribe to ``topics``; their subscription ids."""
+        ids = {topic: k + 1 for k, topic in enumerate(topics)}
+        self.ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+            {'id': ids[topic], 'channelId': self.channels[topic]['id']} for topic in topics]}))
+        return ids
+
+    def decoder(self, topic: str) -> Callable[[bytes], object]:
+        channel = self.channels[topic]
+        assert (channel['encoding'], channel['schemaEncoding']) == ('cdr', 'ros2msg'), channel
+        return dynamic.generate_dynamic(channel['schemaName'], channel['schema'])[channel['schemaName']]
+
+    def close(self) -> None:
+        self.ws.close()
+
+
+@pytest.fixture(scope='module')
+def suite(rclpy_context):
+    processes = [NodeProcess('omnibase_sim', 'simulator'), NodeProcess('omnibase_control', 'controller'),
+                 NodeProcess('omnibase_bag', 'live_view', params={'port': 0})]
+    try:
+        port = _port_of(processes[2])
+        yield port, processes[2]
+    finally:
+        for process in processes:
+            process.stop()
+
+
+@pytest.fixture
+def driven(suite, test_node):
+    """The test node publishing a turning command and keeping odom and joint_states by stamp."""
+    command = test_node.create_publisher(TwistStamped, 'cmd_vel', 10)
+    odometry, joints = Collector(), Collector()
+    test_node.create_subscription(Odometry, 'odom', odometry, 1000)
+    test_node.create_subscription(JointState, 'joint_states', joints, 1000)
+
+    def publish() -> None:
+        msg = TwistStamped()
+        msg.header.stamp = test_node.get_clock().now().to_msg()
+        msg.twist.linear.x, msg.twist.angular.z = 0.3, 1.0
+        command.publish(msg)
+
+    test_node.create_timer(0.05, publish)
+    assert spin_until(test_node, lambda: len(odometry) > 5 and len(joints) > 5 and
+                      command.get_subscription_count() > 0, timeout=30.0)
+    return test_node, odometry, joints
+
+
+def _stamp(header) -> tuple[int, int]:
+    return header.stamp.sec, header.stamp.nanosec
+
+
+@pytest.mark.slow
+def test_the_suite_topics_are_advertised_with_ros2msg_schemas(driven, suite) -> None:
+    port, _ = suite
+    client = FoxgloveClient(port)
+    try:
+        assert client.pump(lambda: SUITE_TOPICS <= set(client.channels)), sorted(client.channels)
+        assert client.ws.subprotocol == 'foxglove.sdk.v1'
+        for topic in SUITE_TOPICS:
+            client.decoder(topic)  # the schema text parses, with every dependency in it
+        layout = LAYOUT.read_text()
+        assert layout_topics(layout) <= set(client.channels)
+        assert {'/odom', '/controller_state', '/energy', '/rolling_forces', '/wheel_torque_cmd',
+                '/robot_description'} <= layout_topics(layout)
+    finally:
+        client.close()
+
+
+@pytest.mark.slow
+def test_odom_and_tf_equal_what_the_simulator_published(driven, suite) -> None:
+    port, _ = suite
+    node, odometry, joints = driven
+    description = Collector()
+    node.create_subscription(String, 'robot_description', description,
+                             QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    client = FoxgloveClient(port)
+    try:
+        assert client.pump(lambda: {'/odom', '/tf', '/robot_description'} <= set(client.channels))
+        ids = client.subscribe(['/odom', '/tf', '/robot_description'])
+        count = lambda topic: len(client.received.get(ids[topic], []))  # noqa: E731
+        assert client.pump(lambda: count('/odom') >= 150 and count('/tf') >= 150 and count('/robot_description'),
+                           node=node)
+        assert spin_until(node, lambda: len(description) > 0, timeout=10.0)
+        spin_until(node, lambda: False, timeout=0.5)  # the test node's own copies of the last stamps
+    finally:
+        client.close()
+
+    text = client.decoder('/robot_description')(client.received[ids['/robot_description']][0][1]).data
+    assert text == description.messages[0].data == urdf(BaseParameters())  # latched, replayed to the client
+    robot = yourdfpy.URDF.load(io.StringIO(text), load_meshes=False, load_collision_meshes=False)
+
+    published = {_stamp(m.header): m for m in odometry.messages}
+    angles = {_stamp(m.header): dict(zip(m.name, m.position)) for m in joints.messages}
+    decode = client.decoder('/odom')
+    stamps = []
+    for _, data in client.received[ids['/odom']]:
+        seen = decode(data)
+        stamps.append(seen.header.stamp.sec * 10**9 + seen.header.stamp.nanosec)
+        sent = published.get(_stamp(seen.header))
+        if sent is None:
+            continue  # before the test node subscribed
+        assert seen.child_frame_id == sent.child_frame_id
+        pose, twist = seen.pose.pose, seen.twist.twist
+        assert (pose.position.x, pose.position.y, pose.orientation.z, pose.orientation.w) == (
+            sent.pose.pose.position.x, sent.pose.pose.position.y, sent.pose.pose.orientation.z,
+            sent.pose.pose.orientation.w)
+        assert (twist.linear.x, twist.linear.y, twist.angular.z) == (
+            sent.twist.twist.linear.x, sent.twist.twist.linear.y, sent.twist.twist.angular.z)
+        assert list(seen.pose.covariance) == list(sent.pose.covariance)
+    assert np.all(np.diff(stamps) == 10_000_000), 'odom stamps forwarded are not every 10 ms: a gap'
+
+    decode = client.decoder('/tf')
+    compared = 0
+    for _, data in client.received[ids['/tf']]:
+        transforms = decode(data).transforms
+        key = _stamp(transforms[0].header)
+        if key not in published or key not in angles:
+            continue
+        base, wheels = transforms[0], transforms[1:]
+        sent = published[key].pose.pose
+        assert (base.header.frame_id, base.child_frame_id) == ('odom', 'base_link')
+        assert (base.transform.translation.x, base.transform.translation.y, base.transform.rotation.z,
+                base.transform.rotation.w) == (sent.position.x, sent.position.y, sent.orientation.z,
+                                               sent.orientation.w)
+        robot.update_cfg(angles[key])
+        assert [w.child_frame_id for w in wheels] == [f'wheel_{i}_link' for i in (1, 2, 3)]
+        for wheel in wheels:
+            expected = robot.get_transform(wheel.child_frame_id, wheel.header.frame_id)
+            q = wheel.transform.rotation
+            t = wheel.transform.translation
+            np.testing.assert_allclose([t.x, t.y, t.z], expected[:3, 3], atol=1e-15)
+            np.testing.assert_allclose(_rotation(q.x, q.y, q.z, q.w), expected[:3, :3], atol=1e-12)
+        compared += 1
+    assert compared >= 50
+    assert max(a for m in joints.messages for a in np.abs(m.position)) > 0.5  # the wheels did turn
+
+
+def _rotation(x: float, y: float, z: float, w: float) -> np.ndarray:
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+@pytest.mark.slow
+def test_garbage_and_vanishing_clients_are_ignored(driven, suite) -> None:
+    port, process = suite
+    rude = FoxgloveClient(port)
+    assert rude.pump(lambda: '/odom' in rude.channels)
+    rude.subscribe(['/odom'])
+    rude.ws.send('{"op": "subscribe", "subscriptions": [{"id": "x"')  # truncated JSON
+    rude.ws.send(b'\xff\x00\x01garbage')  # unknown binary opcode
+    rude.ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [{'id': 9, 'channelId': 10**9}]}))
+    assert rude.pump(lambda: bool(rude.received))
+    rude.ws.socket.shutdown(socket.SHUT_RDWR)  # gone mid-stream, without a close frame
+    rude.ws.socket.close()
+
+    client = FoxgloveClient(port)
+    try:
+        assert client.pump(lambda: '/odom' in client.channels)
+        ids = client.subscribe(['/odom'])
+        assert client.pump(lambda: len(client.received.get(ids['/odom'], [])) >= 20)
+    finally:
+        client.close()
+    assert process.running()
+    assert 'Traceback' not in process.output()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('address', ['127.0.0.1', '192.0.2.1'], ids=['port-in-use', 'not-this-machine'])
+def test_an_address_it_cannot_listen_on_ends_it_in_one_line(suite, address: str) -> None:
+    port, _ = suite
+    with NodeProcess('omnibase_bag', 'live_view', params={'address': address, 'port': port}) as process:
+        assert process.wait(30.0) == 2
+        output = process.output()
+    errors = [line for line in output.splitlines() if 'cannot listen' in line]
+    assert len(errors) == 1 and f'{address}:{port}' in errors[0], output
+    assert 'Traceback' not in output
+
+
+def test_layout_file_is_the_generator_output(tmp_path: Path) -> None:
+    assert live_layout.main([str(tmp_path / 'layout.json')]) == 0
+    assert (tmp_path / 'layout.json').read_text() == LAYOUT.read_text() == live_layout.layout_json()
