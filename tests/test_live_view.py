@@ -12,105 +12,36 @@ from __future__ import annotations
 
 import io
 import json
-import re
 import socket
-import struct
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
-import rclpy
 
 pytest.importorskip('foxglove')
-websockets_client = pytest.importorskip('websockets.sync.client')
+pytest.importorskip('websockets')
 yourdfpy = pytest.importorskip('yourdfpy')
-dynamic = pytest.importorskip('mcap_ros2._dynamic')
 
 from geometry_msgs.msg import TwistStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from omnibase_bag import live_layout  # noqa: E402
 from omnibase_bag.live_layout import layout_topics  # noqa: E402
+from omnibase_bag.live_frames import DerivedFrames  # noqa: E402
 from omnibase_bag.live_view import LIVE_TOPICS  # noqa: E402
+from omnibase_ros.transforms import TransformMessage  # noqa: E402
 from omnibase_model import BaseParameters  # noqa: E402
-from omnibase_sim.description import urdf  # noqa: E402
+from omnibase_sim.description import urdf, wheel_joints  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
+from foxglove_client import FoxgloveClient, live_view_port  # noqa: E402
 from ros_harness import ROOT, Collector, NodeProcess, spin_until  # noqa: E402
 
-SUBPROTOCOLS = ['foxglove.sdk.v1', 'foxglove.websocket.v1']  # what the Foxglove app offers
 LAYOUT = ROOT / 'ros2_ws' / 'src' / 'omnibase_bag' / 'docs' / 'live_view_layout.json'
 SUITE_TOPICS = {'/' + name.lstrip('/') for name in LIVE_TOPICS.split()}
-MESSAGE_DATA = 0x01  # server binary opcode: uint32 subscription id, uint64 log time, payload
 
 pytestmark = pytest.mark.filterwarnings('ignore:connect\\(\\) must be used as a context manager:DeprecationWarning')
-
-
-def _port_of(process: NodeProcess, timeout: float = 20.0) -> int:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        match = re.search(r'live view on ws://[0-9.]+:(\d+)', process.output())
-        if match:
-            return int(match.group(1))
-        assert process.running(), process.output()
-        time.sleep(0.05)
-    raise AssertionError(f'live_view logged no address:\n{process.output()}')
-
-
-class FoxgloveClient:
-    """A minimal client of the Foxglove WebSocket protocol."""
-
-    def __init__(self, port: int) -> None:
-        self.ws = websockets_client.connect(f'ws://127.0.0.1:{port}', subprotocols=SUBPROTOCOLS, proxy=None,
-                                            open_timeout=10)
-        self.channels: dict[str, dict] = {}
-        self.received: dict[int, list[tuple[int, bytes]]] = {}
-        self.texts: list[dict] = []
-
-    def pump(self, until: Callable[[], bool], timeout: float = 20.0, node=None) -> bool:
-        """Read messages until ``until()`` holds or ``timeout`` s pass, spinning ``node`` meanwhile."""
-        deadline = time.monotonic() + timeout
-        while not until():
-            if node is not None:
-                rclpy.spin_once(node, timeout_sec=0.0)
-            left = deadline - time.monotonic()
-            if left <= 0:
-                return False
-            try:
-                message = self.ws.recv(timeout=min(left, 0.5))
-            except TimeoutError:
-                continue
-            if isinstance(message, str):
-                op = json.loads(message)
-                self.texts.append(op)
-                if op['op'] == 'advertise':
-                    self.channels.update({channel['topic']: channel for channel in op['channels']})
-                elif op['op'] == 'unadvertise':
-                    gone = set(op['channelIds'])
-                    self.channels = {t: c for t, c in self.channels.items() if c['id'] not in gone}
-            else:
-                opcode, subscription, log_time = struct.unpack_from('<BIQ', message)
-                assert opcode == MESSAGE_DATA
-                self.received.setdefault(subscription, []).append((log_time, message[13:]))
-        return True
-
-    def subscribe(self, topics: list[str]) -> dict[str, int]:
-        """Subscribe to ``topics``; their subscription ids."""
-        ids = {topic: k + 1 for k, topic in enumerate(topics)}
-        self.ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
-            {'id': ids[topic], 'channelId': self.channels[topic]['id']} for topic in topics]}))
-        return ids
-
-    def decoder(self, topic: str) -> Callable[[bytes], object]:
-        channel = self.channels[topic]
-        assert (channel['encoding'], channel['schemaEncoding']) == ('cdr', 'ros2msg'), channel
-        return dynamic.generate_dynamic(channel['schemaName'], channel['schema'])[channel['schemaName']]
-
-    def close(self) -> None:
-        self.ws.close()
 
 
 @pytest.fixture(scope='module')
@@ -118,7 +49,7 @@ def suite(rclpy_context):
     processes = [NodeProcess('omnibase_sim', 'simulator'), NodeProcess('omnibase_control', 'controller'),
                  NodeProcess('omnibase_bag', 'live_view', params={'port': 0})]
     try:
-        port = _port_of(processes[2])
+        port = live_view_port(processes[2])
         yield port, processes[2]
     finally:
         for process in processes:
@@ -280,3 +211,43 @@ def test_an_address_it_cannot_listen_on_ends_it_in_one_line(suite, address: str)
 def test_layout_file_is_the_generator_output(tmp_path: Path) -> None:
     assert live_layout.main([str(tmp_path / 'layout.json')]) == 0
     assert (tmp_path / 'layout.json').read_text() == LAYOUT.read_text() == live_layout.layout_json()
+
+
+def _odometry(k: int, x: float) -> Odometry:
+    msg = Odometry()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 10_000_000, 10**9)
+    msg.header.frame_id, msg.child_frame_id = 'odom', 'base_link'
+    msg.pose.pose.position.x, msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = x, 0.6, 0.8
+    return msg
+
+
+def _joint_state(k: int, angle: float) -> JointState:
+    msg = JointState(name=['wheel_1_joint', 'wheel_2_joint', 'wheel_3_joint'], position=[angle, -angle, 2 * angle])
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 10_000_000, 10**9)
+    return msg
+
+
+def test_derived_frames_pair_the_instants_of_a_batch_in_either_order() -> None:
+    frames = DerivedFrames()
+    assert frames.odometry(_odometry(0, 1.0)) == TransformMessage('odom', 'base_link').pack(0, 0, 1.0, 0.0, 0.6, 0.8)
+    frames.set_description(urdf(BaseParameters()))
+    expected = TransformMessage('odom', 'base_link', wheel_joints(BaseParameters()))
+    out = [frames.odometry(_odometry(k, 0.1 * k)) for k in range(1, 6)]  # a batch of odom, then its joints
+    out += [frames.joint_state(_joint_state(k, 0.2 * k)) for k in range(1, 6)]
+    out += [frames.joint_state(_joint_state(6, 0.2 * 6)), frames.odometry(_odometry(6, 0.1 * 6))]  # other order
+    assert out[:5] == [None] * 5 and out[10] is None
+    assert out[5:10] + out[11:] == [expected.pack(0, k * 10_000_000, 0.1 * k, 0.0, 0.6, 0.8, [0.2 * k, -0.2 * k, 0.4 * k])
+                                    for k in range(1, 7)]
+
+
+@pytest.mark.parametrize(('message', 'field'), [
+    pytest.param(_odometry(1, float('nan')), 'odom pose', id='nan-pose'),
+    pytest.param(_joint_state(1, float('inf')), 'joint_states position', id='inf-angle'),
+    pytest.param(JointState(name=['wheel_1_joint'], position=[0.0, 1.0]), 'names but', id='lengths'),
+])
+def test_derived_frames_refuse_bad_messages_naming_the_field(message, field: str) -> None:
+    frames = DerivedFrames()
+    frames.set_description(urdf(BaseParameters()))
+    take = frames.odometry if isinstance(message, Odometry) else frames.joint_state
+    with pytest.raises(ValueError, match=field):
+        take(message)

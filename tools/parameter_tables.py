@@ -18,6 +18,7 @@ NODES = (
     ('controller', 'omnibase_control.controller_parameters', 'CONTROLLER_PARAMETERS'),
     ('scenario_player', 'omnibase_control.scenario_player', 'PLAYER_PARAMETERS'),
     ('recorder', 'omnibase_bag.recorder_node', 'RECORDER_PARAMETERS'),
+    ('live_view', 'omnibase_bag.live_view', 'LIVE_VIEW_PARAMETERS'),
 )
 
 

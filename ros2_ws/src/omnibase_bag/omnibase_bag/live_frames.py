@@ -4,23 +4,31 @@ The frames robot_state_publisher and the simulator would broadcast, derived from
 live view receives anyway: odom -> base_link from ``odom`` (its header and child frame, its pose),
 and each moving joint of ``robot_description`` at its angle in ``joint_states``, packed as the
 simulator packs its own /tf (:class:`omnibase_ros.transforms.TransformMessage`).  One message
-goes out per instant, once the odometry and the joint state of the same stamp are both in; before
-a robot_description has come, the odometry alone gives odom -> base_link.
+goes out per instant, once the odometry and the joint state of the same stamp are both in (in
+either order, within the last ``PAIRING_WINDOW`` instants); before a robot_description has come,
+the odometry alone gives odom -> base_link.  The base is planar: the odometry's yaw quaternion
+(z, w) is taken, its x and y are 0.
 """
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from typing import Any
 
 from omnibase_ros.transforms import Joint, TransformMessage, parse_joints
 
-__all__ = ['TF_MESSAGE', 'TF_MESSAGE_TEXT', 'DerivedFrames']
+__all__ = ['PAIRING_WINDOW', 'TF_MESSAGE', 'TF_MESSAGE_TEXT', 'DerivedFrames']
+
+PAIRING_WINDOW = 64
+"""Instants whose odometry or joint state waits for its partner (a batch of messages, taken topic
+after topic, holds several instants of each)."""
 
 TF_MESSAGE = 'tf2_msgs/msg/TFMessage'
 TF_MESSAGE_TEXT = 'geometry_msgs/TransformStamped[] transforms\n'
 """tf2_msgs/msg/TFMessage.msg of ROS 2 Jazzy (its dependencies are installed)."""
 
 _Stamp = tuple[int, int]
+_Pose = tuple[str, str, float, float, float, float]  # odom frame, base frame, x, y, qz, qw
 
 
 class DerivedFrames:
@@ -29,13 +37,8 @@ class DerivedFrames:
     def __init__(self) -> None:
         self._joints: tuple[Joint, ...] = ()
         self._messages: dict[tuple[str, str, tuple[str, ...]], TransformMessage] = {}
-        self._pose: tuple[_Stamp, str, str, float, float, float, float] | None = None
-        self._angles: tuple[_Stamp, dict[str, float]] | None = None
-
-    @property
-    def has_joints(self) -> bool:
-        """Whether a robot_description with moving joints came."""
-        return bool(self._joints)
+        self._poses: OrderedDict[_Stamp, _Pose] = OrderedDict()  # waiting for their joint state
+        self._angles: OrderedDict[_Stamp, dict[str, float]] = OrderedDict()  # waiting for their odometry
 
     def set_description(self, urdf: str) -> None:
         """The URDF of ``robot_description``; ValueError (one line) if its joints cannot be read."""
@@ -52,10 +55,14 @@ class DerivedFrames:
         if not all(math.isfinite(v) for v in values):
             raise ValueError(f'odom pose is not finite: {values}')
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
-        self._pose = (stamp, msg.header.frame_id, msg.child_frame_id, *values)
+        pose = (msg.header.frame_id, msg.child_frame_id, *values)
         if not self._joints:
-            return self._pack({})
-        return self._pack(self._angles[1]) if self._angles is not None and self._angles[0] == stamp else None
+            return self._pack(stamp, pose, {})
+        angles = self._angles.pop(stamp, None)
+        if angles is None:
+            _keep(self._poses, stamp, pose)
+            return None
+        return self._pack(stamp, pose, angles)
 
     def joint_state(self, msg: Any) -> bytes | None:
         """Take a sensor_msgs/JointState; the TFMessage of its instant when complete, else None.
@@ -68,13 +75,14 @@ class DerivedFrames:
         if not all(math.isfinite(a) for a in angles.values()):
             raise ValueError(f'joint_states position is not finite: {list(msg.position)}')
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
-        self._angles = (stamp, angles)
-        if self._joints and self._pose is not None and self._pose[0] == stamp:
-            return self._pack(angles)
-        return None
+        pose = self._poses.pop(stamp, None)
+        if pose is None:
+            _keep(self._angles, stamp, angles)
+            return None
+        return self._pack(stamp, pose, angles)
 
-    def _pack(self, angles: dict[str, float]) -> bytes:
-        (sec, nanosec), odom_frame, base_frame, x, y, qz, qw = self._pose
+    def _pack(self, stamp: _Stamp, pose: _Pose, angles: dict[str, float]) -> bytes:
+        (sec, nanosec), (odom_frame, base_frame, x, y, qz, qw) = stamp, pose
         names = tuple(joint.name for joint in self._joints if joint.name in angles)
         key = (odom_frame, base_frame, names)
         message = self._messages.get(key)
@@ -82,3 +90,9 @@ class DerivedFrames:
             message = TransformMessage(odom_frame, base_frame, [j for j in self._joints if j.name in names])
             self._messages[key] = message
         return message.pack(sec, nanosec, x, y, qz, qw, [angles[name] for name in names])
+
+
+def _keep(waiting: OrderedDict, stamp: _Stamp, value: Any) -> None:
+    waiting[stamp] = value
+    if len(waiting) > PAIRING_WINDOW:
+        waiting.popitem(last=False)

@@ -40,6 +40,7 @@ LIVE_TOPICS = ('/tf robot_description odom joint_states energy rolling_forces co
                'wheel_torque_cmd')
 TF_TOPIC = '/tf'
 _THROTTLE_S = 5.0
+_BATCH_PAUSE_S = 0.01  # s between takes while messages come: batches of a state period, unseen in a view
 
 LIVE_VIEW_PARAMETERS = (
     ParameterSpec('address', str, '127.0.0.1', 'address the WebSocket server listens on (0.0.0.0: every '
@@ -97,7 +98,7 @@ class LiveView(Node):
         self.create_timer(self.params['discovery_period'], self.discover, clock=wall)
         self.discover()
         self._stop_polling = threading.Event()
-        self._poller = threading.Thread(target=self._follower.poll, args=(self._stop_polling,),
+        self._poller = threading.Thread(target=self._follower.poll, args=(self._stop_polling, _BATCH_PAUSE_S),
                                         name='live_view_poller', daemon=True)
         self._poller.start()
         self.get_logger().info(f"live view on ws://{self.params['address']}:{self._server.port} "

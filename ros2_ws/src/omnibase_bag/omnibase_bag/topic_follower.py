@@ -101,11 +101,15 @@ class TopicFollower:
                 count += self._drain(tap)
         return count
 
-    def poll(self, stop: threading.Event) -> None:
-        """Drain until ``stop`` is set, more often while messages come (the node's poller thread)."""
-        pause = _POLL_MIN
+    def poll(self, stop: threading.Event, busy_pause: float = _POLL_MIN) -> None:
+        """Drain until ``stop`` is set (the node's poller thread).
+
+        ``busy_pause`` s pass between drains while messages come, up to ``_POLL_MAX`` when none
+        come: a longer pause takes larger batches, for less CPU and more latency.
+        """
+        pause = busy_pause
         while not stop.wait(pause):
-            pause = _POLL_MIN if self.drain() else min(2.0 * pause, _POLL_MAX)
+            pause = busy_pause if self.drain() else min(2.0 * pause, max(_POLL_MAX, busy_pause))
 
     def offers(self, name: str) -> list[QosProfile]:
         """The QoS profiles the publishers of ``name`` offer now."""
