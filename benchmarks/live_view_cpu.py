@@ -69,8 +69,8 @@ def main() -> int:
         client = FoxgloveClient(port)
         try:
             client.pump(lambda: wanted <= set(client.channels), timeout=30.0)
-            print(f'advertised: {" ".join(sorted(client.channels))}' + (
-                '' if wanted <= set(client.channels) else f' (missing: {" ".join(sorted(wanted - set(client.channels)))})'))
+            missing = ' '.join(sorted(wanted - set(client.channels)))
+            print(f'advertised: {" ".join(sorted(client.channels))}' + (f' (missing: {missing})' if missing else ''))
             pids = {name: processes[name].process.pid for name in ('live_view', 'simulator')}
             warm = time.monotonic()
             client.pump(lambda: time.monotonic() - warm >= 3.0, timeout=4.0)  # discovery settles

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 pytest.importorskip('foxglove')
 pytest.importorskip('websockets')
@@ -160,16 +161,12 @@ def test_odom_and_tf_equal_what_the_simulator_published(driven, suite) -> None:
             q = wheel.transform.rotation
             t = wheel.transform.translation
             np.testing.assert_allclose([t.x, t.y, t.z], expected[:3, 3], atol=1e-15)
-            np.testing.assert_allclose(_rotation(q.x, q.y, q.z, q.w), expected[:3, :3], atol=1e-12)
+            quaternion = [q.x, q.y, q.z, q.w]
+            assert np.linalg.norm(quaternion) == pytest.approx(1.0, abs=1e-15)
+            np.testing.assert_allclose(Rotation.from_quat(quaternion).as_matrix(), expected[:3, :3], atol=1e-12)
         compared += 1
     assert compared >= 50
     assert max(a for m in joints.messages for a in np.abs(m.position)) > 0.5  # the wheels did turn
-
-
-def _rotation(x: float, y: float, z: float, w: float) -> np.ndarray:
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 @pytest.mark.slow
@@ -236,7 +233,8 @@ def test_derived_frames_pair_the_instants_of_a_batch_in_either_order() -> None:
     out += [frames.joint_state(_joint_state(k, 0.2 * k)) for k in range(1, 6)]
     out += [frames.joint_state(_joint_state(6, 0.2 * 6)), frames.odometry(_odometry(6, 0.1 * 6))]  # other order
     assert out[:5] == [None] * 5 and out[10] is None
-    assert out[5:10] + out[11:] == [expected.pack(0, k * 10_000_000, 0.1 * k, 0.0, 0.6, 0.8, [0.2 * k, -0.2 * k, 0.4 * k])
+    angles = lambda k: [0.2 * k, -0.2 * k, 0.4 * k]  # noqa: E731
+    assert out[5:10] + out[11:] == [expected.pack(0, k * 10_000_000, 0.1 * k, 0.0, 0.6, 0.8, angles(k))
                                     for k in range(1, 7)]
 
 

@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 yourdfpy = pytest.importorskip('yourdfpy')
 
@@ -30,13 +31,6 @@ Z = np.array([0.0, 0.0, 1.0])
 
 def _load(params: BaseParameters, prefix: str):
     return yourdfpy.URDF.load(io.StringIO(urdf(params, prefix)), load_meshes=False, load_collision_meshes=False)
-
-
-def _rotation(q) -> np.ndarray:
-    x, y, z, w = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 @pytest.mark.parametrize(('params', 'prefix'), CASES)
@@ -91,7 +85,9 @@ def test_wheel_transforms_equal_the_forward_kinematics(params: BaseParameters, p
         for joint, angle in zip(joints, angles):
             expected = robot.get_transform(joint.child, joint.parent)
             np.testing.assert_allclose(joint.xyz, expected[:3, 3], atol=1e-15)
-            np.testing.assert_allclose(_rotation(joint.rotation(angle)), expected[:3, :3], atol=1e-14)
+            q = joint.rotation(angle)
+            assert np.linalg.norm(q) == pytest.approx(1.0, abs=1e-15)  # from_quat would normalise it
+            np.testing.assert_allclose(Rotation.from_quat(q).as_matrix(), expected[:3, :3], atol=1e-14)
 
 
 def test_tf_message_with_wheels_equals_rosbags_serialisation() -> None:
@@ -118,7 +114,8 @@ def test_tf_message_with_wheels_equals_rosbags_serialisation() -> None:
                 rotation=t['geometry_msgs/msg/Quaternion'](x=q[0], y=q[1], z=q[2], w=q[3])))
 
     x, y, yaw = snap.pose
-    transforms = [stamped('robot/odom', 'robot/base_link', (x, y, 0.0), (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)))]
+    yaw_quaternion = (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
+    transforms = [stamped('robot/odom', 'robot/base_link', (x, y, 0.0), yaw_quaternion)]
     transforms += [stamped(j.parent, j.child, j.xyz, j.rotation(a)) for j, a in zip(joints, snap.wheel_angles)]
     expected = typestore.serialize_cdr(t['tf2_msgs/msg/TFMessage'](transforms=transforms), 'tf2_msgs/msg/TFMessage')
     assert messages.serialize(snap).transform == bytes(expected)
