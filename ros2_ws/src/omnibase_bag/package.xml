@@ -17,7 +17,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
-  <!-- mcap, mcap-ros2-support and rosbags come from requirements/python.txt (pip) -->
+  <!-- mcap, mcap-ros2-support, rosbags and foxglove-sdk (live_view) come from requirements/python.txt (pip) -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -2,16 +2,19 @@
 
 Executables (``ros2 run omnibase_bag ...``)
     ``recorder`` (:mod:`.recorder_node`), ``replay`` (:mod:`.replay`), ``analyze`` (:mod:`.analyze`),
-    ``repair`` (:mod:`.repair`); ``python -m omnibase_bag.regenerate`` (:mod:`.regenerate`) records
-    scripted closed loops (the CI bags of ``tests/data``).
+    ``repair`` (:mod:`.repair`), ``live_view`` (:mod:`.live_view`, a Foxglove WebSocket server);
+    ``python -m omnibase_bag.regenerate`` (:mod:`.regenerate`) records scripted closed loops (the
+    CI bags of ``tests/data``); ``python -m omnibase_bag.live_layout FILE`` writes the Foxglove layout.
 
 ROS-free modules
     :mod:`.definitions` (schema text as rosbag2 builds it), :mod:`.qos` (offered QoS profiles),
     :mod:`.metadata` (``metadata.yaml`` and the ``rosbag2`` record), :mod:`.writer` (the bag
     writer), :mod:`.reader` (checked reading, salvage), :mod:`.series`, :mod:`.metrics`,
     :mod:`.figures`, :mod:`.offline` (replay through the model and the control law),
-    :mod:`.run_parameters`, :mod:`.errors`.
+    :mod:`.run_parameters`, :mod:`.errors`, :mod:`.live_frames` (/tf derived from odom and joint
+    states).
 
 ROS plumbing
-    :mod:`.background` (writer thread), :mod:`.ros_qos`, :mod:`.message_types`, :mod:`.scheduling`.
+    :mod:`.background` (writer thread), :mod:`.ros_qos`, :mod:`.message_types`, :mod:`.scheduling`,
+    :mod:`.topic_follower` (raw polled subscriptions to topics as they appear: recorder and live view).
 """

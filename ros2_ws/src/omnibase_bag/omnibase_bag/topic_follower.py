@@ -129,7 +129,7 @@ class TopicFollower:
             message_type = message_class(type_name)
         except LookupError:
             self._unknown_types.add(type_name)
-            self._node.get_logger().warning(f"cannot take '{name}': type {type_name} is not installed here")
+            self._node.get_logger().warning(f"cannot subscribe to '{name}': type {type_name} is not installed here")
             return
         offers = self.offers(name)
         tap = TopicTap(name, type_name, provisional=not offers)

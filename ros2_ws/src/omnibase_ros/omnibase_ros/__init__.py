@@ -7,6 +7,8 @@
   ``shutdown_trigger`` for a node's own threads to end it.
 - :mod:`omnibase_ros.cdr`: the CDR layout of fixed-size messages as one ``struct`` each (the
   simulator and the controller publish bytes they pack themselves).
+- :mod:`omnibase_ros.transforms`: URDF joints read from text, their transforms, and the
+  TFMessage of a planar base and its joints as CDR bytes (simulator and live view).
 - :mod:`omnibase_ros.conversions`: yaw quaternions, stamps, finite-array checks.
 - :mod:`omnibase_ros.spinning`: spin until a condition holds; call an idempotent service again
   when a request or its response is lost.

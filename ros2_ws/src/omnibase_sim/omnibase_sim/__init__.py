@@ -6,6 +6,7 @@
   late-step counting.
 - :mod:`omnibase_sim.commands`: the boundary checks of incoming torques and wrenches.
 - :mod:`omnibase_sim.messages`: the outgoing messages of a snapshot, packed as CDR bytes.
+- :mod:`omnibase_sim.description`: the URDF (``robot_description``) and wheel joints from E and the parameters.
 - :mod:`omnibase_sim.parameters`: the parameter table (``config/simulator.yaml`` lists it).
 - :mod:`omnibase_sim.scheduling`: SCHED_FIFO for the paced physics thread.
 - :mod:`omnibase_sim.diagnostics`: the real-time factor and late steps of each report.
