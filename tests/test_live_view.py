@@ -33,6 +33,7 @@ from omnibase_ros.transforms import TransformMessage  # noqa: E402
 from omnibase_model import BaseParameters  # noqa: E402
 from omnibase_sim.description import urdf, wheel_joints  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile  # noqa: E402
+from rclpy.serialization import serialize_message  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
@@ -210,18 +211,21 @@ def test_layout_file_is_the_generator_output(tmp_path: Path) -> None:
     assert (tmp_path / 'layout.json').read_text() == LAYOUT.read_text() == live_layout.layout_json()
 
 
-def _odometry(k: int, x: float) -> Odometry:
+def _odometry(k: int, x: float) -> bytes:
     msg = Odometry()
     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 10_000_000, 10**9)
     msg.header.frame_id, msg.child_frame_id = 'odom', 'base_link'
     msg.pose.pose.position.x, msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = x, 0.6, 0.8
-    return msg
+    msg.pose.covariance[0] = 0.5  # fields the frames do not use are skipped, not read
+    return serialize_message(msg)
 
 
-def _joint_state(k: int, angle: float) -> JointState:
-    msg = JointState(name=['wheel_1_joint', 'wheel_2_joint', 'wheel_3_joint'], position=[angle, -angle, 2 * angle])
+def _joint_state(k: int, angle: float, names: tuple[str, ...] = ('wheel_1_joint', 'wheel_2_joint', 'wheel_3_joint'),
+                 ) -> bytes:
+    msg = JointState(name=list(names), position=[angle, -angle, 2 * angle][:len(names)], velocity=[9.0] * 3)
     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 10_000_000, 10**9)
-    return msg
+    msg.header.frame_id = 'not read'
+    return serialize_message(msg)
 
 
 def test_derived_frames_pair_the_instants_of_a_batch_in_either_order() -> None:
@@ -238,14 +242,23 @@ def test_derived_frames_pair_the_instants_of_a_batch_in_either_order() -> None:
                                     for k in range(1, 7)]
 
 
-@pytest.mark.parametrize(('message', 'field'), [
-    pytest.param(_odometry(1, float('nan')), 'odom pose', id='nan-pose'),
-    pytest.param(_joint_state(1, float('inf')), 'joint_states position', id='inf-angle'),
-    pytest.param(JointState(name=['wheel_1_joint'], position=[0.0, 1.0]), 'names but', id='lengths'),
+_ODOMETRY, _JOINTS = _odometry(1, 0.5), _joint_state(1, 0.5)
+
+
+@pytest.mark.parametrize(('odometry', 'data', 'field'), [
+    pytest.param(True, _odometry(1, float('nan')), 'odom pose is not finite', id='nan-pose'),
+    pytest.param(False, _joint_state(1, float('inf')), 'joint_states position is not finite', id='inf-angle'),
+    pytest.param(False, serialize_message(JointState(name=['wheel_1_joint'], position=[0.0, 1.0])), 'names but',
+                 id='lengths'),
+    *[pytest.param(True, _ODOMETRY[:n], 'odom: truncated', id=f'odom-{n}-bytes')
+      for n in (5, 13, 20, 40, len(_ODOMETRY) - 8 * 36 - 8 * 6 - 8 * 36 - 8)],
+    *[pytest.param(False, _JOINTS[:n], 'joint_states: ', id=f'joints-{n}-bytes') for n in (2, 9, 30, 60, 90)],
+    pytest.param(True, b'\x01\x00\x00\x00' + _ODOMETRY[4:], 'not plain CDR', id='cdr-v2-or-garbage'),
+    pytest.param(False, _JOINTS[:28] + b'\xff\xff\xff\x7f' + _JOINTS[32:], 'sequence of', id='absurd-count'),
 ])
-def test_derived_frames_refuse_bad_messages_naming_the_field(message, field: str) -> None:
+def test_derived_frames_refuse_bad_bytes_naming_the_field(odometry: bool, data: bytes, field: str) -> None:
     frames = DerivedFrames()
     frames.set_description(urdf(BaseParameters()))
-    take = frames.odometry if isinstance(message, Odometry) else frames.joint_state
-    with pytest.raises(ValueError, match=field):
-        take(message)
+    with pytest.raises(ValueError, match=field) as error:
+        (frames.odometry if odometry else frames.joint_state)(data)
+    assert '\n' not in str(error.value)

@@ -2,6 +2,8 @@
 
 The frames robot_state_publisher and the simulator would broadcast, derived from the messages the
 live view receives anyway: odom -> base_link from ``odom`` (its header and child frame, its pose),
+read straight from the CDR bytes (rclpy's deserialisation of an Odometry costs 0.2 ms, as much as
+all the rest of the live view's work per instant),
 and each moving joint of ``robot_description`` at its angle in ``joint_states``, packed as the
 simulator packs its own /tf (:class:`omnibase_ros.transforms.TransformMessage`).  One message
 goes out per instant, once the odometry and the joint state of the same stamp are both in (in
@@ -12,6 +14,7 @@ the odometry alone gives odom -> base_link.  The base is planar: the odometry's 
 from __future__ import annotations
 
 import math
+import struct
 from collections import OrderedDict
 from typing import Any
 
@@ -45,17 +48,18 @@ class DerivedFrames:
         self._joints = parse_joints(urdf)
         self._messages.clear()
 
-    def odometry(self, msg: Any) -> bytes | None:
-        """Take a nav_msgs/Odometry; the TFMessage of its instant when complete, else None.
+    def odometry(self, data: bytes) -> bytes | None:
+        """Take a nav_msgs/Odometry (CDR); the TFMessage of its instant when complete, else None.
 
-        ValueError naming the field for a pose that is not finite.
+        ValueError naming the field for truncated bytes or a pose that is not finite.
         """
-        position, orientation = msg.pose.pose.position, msg.pose.pose.orientation
-        values = (position.x, position.y, orientation.z, orientation.w)
-        if not all(math.isfinite(v) for v in values):
-            raise ValueError(f'odom pose is not finite: {values}')
-        stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
-        pose = (msg.header.frame_id, msg.child_frame_id, *values)
+        reader = _CdrReader(data, 'odom')
+        stamp = reader.read('iI')
+        odom_frame, base_frame = reader.string(), reader.string()
+        x, y, _, _, _, qz, qw = reader.read('d', 7)  # pose.pose: position, orientation
+        if not all(math.isfinite(v) for v in (x, y, qz, qw)):
+            raise ValueError(f'odom pose is not finite: {(x, y, qz, qw)}')
+        pose = (odom_frame, base_frame, x, y, qz, qw)
         if not self._joints:
             return self._pack(stamp, pose, {})
         angles = self._angles.pop(stamp, None)
@@ -64,17 +68,22 @@ class DerivedFrames:
             return None
         return self._pack(stamp, pose, angles)
 
-    def joint_state(self, msg: Any) -> bytes | None:
-        """Take a sensor_msgs/JointState; the TFMessage of its instant when complete, else None.
+    def joint_state(self, data: bytes) -> bytes | None:
+        """Take a sensor_msgs/JointState (CDR); the TFMessage of its instant when complete, else None.
 
-        ValueError for names and positions of different lengths or angles that are not finite.
+        ValueError for truncated bytes, names and positions of different lengths or angles that are
+        not finite.
         """
-        if len(msg.name) != len(msg.position):
-            raise ValueError(f'joint_states has {len(msg.name)} names but {len(msg.position)} positions')
-        angles = dict(zip(msg.name, (float(p) for p in msg.position)))
-        if not all(math.isfinite(a) for a in angles.values()):
-            raise ValueError(f'joint_states position is not finite: {list(msg.position)}')
-        stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        reader = _CdrReader(data, 'joint_states')
+        stamp = reader.read('iI')
+        reader.string()  # header.frame_id
+        names = [reader.string() for _ in range(reader.count())]
+        positions = reader.read('d', reader.count())
+        if len(names) != len(positions):
+            raise ValueError(f'joint_states has {len(names)} names but {len(positions)} positions')
+        if not all(math.isfinite(a) for a in positions):
+            raise ValueError(f'joint_states position is not finite: {list(positions)}')
+        angles = dict(zip(names, positions))
         pose = self._poses.pop(stamp, None)
         if pose is None:
             _keep(self._angles, stamp, angles)
@@ -96,3 +105,42 @@ def _keep(waiting: OrderedDict, stamp: _Stamp, value: Any) -> None:
     waiting[stamp] = value
     if len(waiting) > PAIRING_WINDOW:
         waiting.popitem(last=False)
+
+
+class _CdrReader:
+    """Fields of a CDR message body in order (the alignment rules of :mod:`omnibase_ros.cdr`)."""
+
+    def __init__(self, data: bytes, topic: str) -> None:
+        if len(data) < 4 or data[0] != 0 or data[1] not in (0, 1):
+            raise ValueError(f'{topic}: {len(data)} bytes that are not plain CDR')
+        self._data, self._topic = data, topic
+        self._order = '<' if data[1] == 1 else '>'
+        self._position = 0  # in the body, after the 4-byte encapsulation header
+
+    def read(self, code: str, count: int = 1) -> tuple:
+        """``count`` primitives of one struct code, or each code of ``code`` once (same size)."""
+        size = struct.calcsize('<' + code[0])
+        self._position += -self._position % size
+        layout = f'{self._order}{count}{code}' if len(code) == 1 else self._order + code
+        try:
+            values = struct.unpack_from(layout, self._data, 4 + self._position)
+        except struct.error:
+            raise ValueError(f'{self._topic}: truncated message ({len(self._data)} bytes)') from None
+        self._position += struct.calcsize(layout)
+        return values
+
+    def count(self) -> int:
+        """A sequence length, at most what the remaining bytes can hold."""
+        (length,) = self.read('I')
+        if length > len(self._data):
+            raise ValueError(f'{self._topic}: sequence of {length} in a message of {len(self._data)} bytes')
+        return length
+
+    def string(self) -> str:
+        (length,) = self.read('I')
+        start = 4 + self._position
+        raw = self._data[start:start + length]
+        if length == 0 or len(raw) != length:
+            raise ValueError(f'{self._topic}: truncated string ({len(self._data)} bytes)')
+        self._position += length
+        return raw[:-1].decode(errors='replace')

@@ -79,6 +79,8 @@ class LiveView(Node):
         self._wanted = resolve_topics(self, self.params['topics'])
         self._odom, self._joint_states, self._description = (
             self.resolve_topic_name(name) for name in ('odom', 'joint_states', 'robot_description'))
+        self._sources = {self._odom: 'nav_msgs/msg/Odometry', self._joint_states: 'sensor_msgs/msg/JointState',
+                         self._description: 'std_msgs/msg/String'}  # of the derived /tf
         self._definitions = DefinitionSource(fallback_texts={TF_MESSAGE: TF_MESSAGE_TEXT})
         self._foxglove = foxglove.Context()
         self._latched = _LatchedReplay()
@@ -144,8 +146,8 @@ class LiveView(Node):
             channel.log(data, log_time=log_time)
             self.forwarded += 1
         derived = self._derived_tf
-        if tap.name == self._description or (derived is not None and derived.has_sinks()
-                                             and tap.name in (self._odom, self._joint_states)):
+        if self._sources.get(tap.name) == tap.type_name and (
+                tap.name == self._description or (derived is not None and derived.has_sinks())):
             frames = self._derive(tap, data)
             if frames is not None and derived is not None:
                 derived.log(frames, log_time=log_time)
@@ -153,13 +155,12 @@ class LiveView(Node):
 
     def _derive(self, tap: TopicTap, data: bytes) -> bytes | None:
         try:
-            msg = deserialize_message(data, message_class(tap.type_name))
             if tap.name == self._description:
-                self._frames.set_description(msg.data)
+                self._frames.set_description(deserialize_message(data, message_class(tap.type_name)).data)
                 return None
             if tap.name == self._odom:
-                return self._frames.odometry(msg)
-            return self._frames.joint_state(msg)
+                return self._frames.odometry(data)
+            return self._frames.joint_state(data)
         except (ValueError, RuntimeError, AttributeError, LookupError) as error:
             self.get_logger().warning(f"'{tap.name}' gives no frames: {error}", throttle_duration_sec=_THROTTLE_S)
             return None
