@@ -209,6 +209,9 @@ def test_an_address_it_cannot_listen_on_ends_it_in_one_line(suite, address: str)
 def test_layout_file_is_the_generator_output(tmp_path: Path) -> None:
     assert live_layout.main([str(tmp_path / 'layout.json')]) == 0
     assert (tmp_path / 'layout.json').read_text() == LAYOUT.read_text() == live_layout.layout_json()
+    topics = layout_topics(LAYOUT.read_text())
+    assert layout_topics(live_layout.layout_json('robot1/', '/robot1')) == {'/robot1' + t for t in topics}
+    assert '"robot1/odom"' in live_layout.layout_json('robot1/', '/robot1')  # the fixed frame
 
 
 def _odometry(k: int, x: float) -> bytes:

@@ -23,35 +23,39 @@ _TOPIC = re.compile(r'^(/[A-Za-z0-9_/]*?[A-Za-z0-9_])(?:\.|$)')
 
 
 def _plot(title: str, series: list[tuple[str, str]], y_label: str) -> fl.PlotPanel:
+    """A plot against the messages' header stamps of (message path, label) series."""
     return fl.PlotPanel(title=title, config=fl.PlotConfig(
         paths=[fl.PlotSeries(value=value, label=label, timestamp_method='headerStamp') for value, label in series],
         y_axis_label=y_label, show_legend=True, legend_display='top'))
 
 
-def layout(frame_prefix: str = '') -> fl.Layout:
-    """The layout for a base whose frames carry ``frame_prefix``."""
+def layout(frame_prefix: str = '', namespace: str = '') -> fl.Layout:
+    """The layout for a base whose frames carry ``frame_prefix`` and whose topics are in ``namespace``."""
+    ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
     three_d = fl.ThreeDeePanel(title='omnibase', config=fl.ThreeDeeConfig(
         fixed_frame=frame_prefix + 'odom', follow_tf=frame_prefix + 'base_link', follow_mode='follow-position',
         layers={'grid': fl.BaseRendererGridLayerSettings(label='ground', frame_id=frame_prefix + 'odom'),
                 'urdf': fl.BaseRendererUrdfLayerSettings(label='omnibase', source_type='topic',
-                                                         topic='/robot_description', control_mode='transforms')},
-        topics={'/odom': fl.BaseRendererPoseTopicSettings(visible=True, type='arrow')}))
+                                                         topic=f'{ns}/robot_description', control_mode='transforms')},
+        topics={f'{ns}/odom': fl.BaseRendererPoseTopicSettings(visible=True, type='arrow')}))
     path = fl.PlotPanel(title='path in odom (y against x, m)', config=fl.PlotConfig(
-        x_axis_val='custom', x_axis_path=fl.PlotXAxisPath(value='/odom.pose.pose.position.x'),
-        paths=[fl.PlotSeries(value='/odom.pose.pose.position.y', label='y (m)', timestamp_method='receiveTime')],
+        x_axis_val='custom', x_axis_path=fl.PlotXAxisPath(value=f'{ns}/odom.pose.pose.position.x'),
+        paths=[fl.PlotSeries(value=f'{ns}/odom.pose.pose.position.y', label='y (m)',
+                             timestamp_method='receiveTime')],
         x_axis_label='x (m)', y_axis_label='y (m)'))
     velocity = _plot('chassis velocity: commanded (after limits) and measured', [
-        ('/controller_state.command.linear.x', 'vx*'), ('/odom.twist.twist.linear.x', 'vx'),
-        ('/controller_state.command.linear.y', 'vy*'), ('/odom.twist.twist.linear.y', 'vy'),
-        ('/controller_state.command.angular.z', 'wz*'), ('/odom.twist.twist.angular.z', 'wz')], 'm/s, rad/s')
+        (f'{ns}/controller_state.command.linear.x', 'vx*'), (f'{ns}/odom.twist.twist.linear.x', 'vx'),
+        (f'{ns}/controller_state.command.linear.y', 'vy*'), (f'{ns}/odom.twist.twist.linear.y', 'vy'),
+        (f'{ns}/controller_state.command.angular.z', 'wz*'), (f'{ns}/odom.twist.twist.angular.z', 'wz')],
+        'm/s, rad/s')
     energy = _plot('energy: H and the supplied energy', [
-        ('/energy.hamiltonian', 'H'), ('/energy.supplied_energy', 'supplied'),
-        ('/energy.dissipated_energy', 'dissipated')], 'J')
-    lyapunov = _plot('Lyapunov function V', [('/controller_state.lyapunov', 'V')], 'J')
+        (f'{ns}/energy.hamiltonian', 'H'), (f'{ns}/energy.supplied_energy', 'supplied'),
+        (f'{ns}/energy.dissipated_energy', 'dissipated')], 'J')
+    lyapunov = _plot('Lyapunov function V', [(f'{ns}/controller_state.lyapunov', 'V')], 'J')
     rolling = _plot('rolling forces lambda = r F_r', [
-        (f'/rolling_forces.multiplier[{i}]', f'lambda_{i + 1}') for i in range(3)], 'N m')
+        (f'{ns}/rolling_forces.multiplier[{i}]', f'lambda_{i + 1}') for i in range(3)], 'N m')
     torques = _plot('wheel torques', [
-        (f'/wheel_torque_cmd.torque[{i}]', f'tau_{i + 1} command') for i in range(3)], 'N m')
+        (f'{ns}/wheel_torque_cmd.torque[{i}]', f'tau_{i + 1} command') for i in range(3)], 'N m')
     right = fl.SplitContainer(direction='column', items=[
         fl.SplitItem(content=panel) for panel in (velocity, energy, lyapunov, rolling, torques)])
     left = fl.SplitContainer(direction='column', items=[fl.SplitItem(proportion=2, content=three_d),
@@ -60,9 +64,9 @@ def layout(frame_prefix: str = '') -> fl.Layout:
         fl.SplitItem(proportion=3, content=left), fl.SplitItem(proportion=2, content=right)]))
 
 
-def layout_json(frame_prefix: str = '') -> str:
+def layout_json(frame_prefix: str = '', namespace: str = '') -> str:
     """The layout as the JSON text of the file (indented)."""
-    return json.dumps(json.loads(layout(frame_prefix).to_json()), indent=2) + '\n'
+    return json.dumps(json.loads(layout(frame_prefix, namespace).to_json()), indent=2) + '\n'
 
 
 def layout_topics(text: str) -> set[str]:
@@ -90,8 +94,9 @@ def main(args: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('output', type=Path, help='layout file to write (.json)')
     parser.add_argument('--frame-prefix', default='', help="frame_prefix of the base's frames")
+    parser.add_argument('--namespace', default='', help="namespace of the base's topics")
     options = parser.parse_args(args)
-    options.output.write_text(layout_json(options.frame_prefix))
+    options.output.write_text(layout_json(options.frame_prefix, options.namespace))
     return 0
 
 
