@@ -106,11 +106,6 @@ class LiveView(Node):
         self.get_logger().info(f"live view on ws://{self.params['address']}:{self._server.port} "
                                f"(Foxglove: Open connection > Foxglove WebSocket): {' '.join(sorted(self._wanted))}")
 
-    @property
-    def port(self) -> int:
-        """The port the server listens on."""
-        return self._server.port
-
     def discover(self) -> None:
         """Follow new topics; send derived /tf frames while nothing publishes /tf."""
         published = bool(self.count_publishers(TF_TOPIC)) and TF_TOPIC in self._wanted
