@@ -25,6 +25,7 @@ setup(
             'replay = omnibase_bag.replay:main',
             'analyze = omnibase_bag.analyze:main',
             'repair = omnibase_bag.repair:main',
+            'identify = omnibase_bag.identify_cli:main',
         ],
     },
 )
