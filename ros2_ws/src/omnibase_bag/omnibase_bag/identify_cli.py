@@ -84,7 +84,7 @@ def _check_values(name: str, values: np.ndarray, t: np.ndarray) -> None:
     bad = ~np.isfinite(values) | (np.abs(values) > ABSURD)
     if bad.any():
         row = int(np.argwhere(bad)[0][0])
-        raise IdentificationError(f'{name} is {values[bad][0]!r} at t = {t[row]:.3f} s (not finite or above '
+        raise IdentificationError(f'{name} is {float(values[bad][0])!r} at t = {t[row]:.3f} s (not finite or above '
                                   f'{ABSURD:g}); the recording is corrupt there')
 
 
