@@ -11,7 +11,7 @@ from omnibase_control.scenario import ScenarioError, load_scenario, parse_scenar
 SHIPPED = Path(__file__).resolve().parents[1] / 'config' / 'scenarios'
 
 
-@pytest.mark.parametrize('name', ['square', 'strafe_spin', 'circle'])
+@pytest.mark.parametrize('name', ['square', 'strafe_spin', 'circle', 'identify'])
 def test_shipped_scenarios_load_and_last_well_under_30_s(name) -> None:
     scenario = load_scenario(resolve_scenario(name, SHIPPED))
     assert scenario.name == name and scenario.description
@@ -77,7 +77,7 @@ def test_resolve_by_name_or_path(tmp_path) -> None:
     own.write_text('segments: [{duration: 1.0}]\n')
     assert resolve_scenario(str(own), SHIPPED) == own
     assert resolve_scenario('circle', SHIPPED) == SHIPPED / 'circle.yaml'
-    with pytest.raises(ScenarioError, match='circle, square, strafe_spin'):
+    with pytest.raises(ScenarioError, match='circle, identify, square, strafe_spin'):
         resolve_scenario('triangle', SHIPPED)
     with pytest.raises(ScenarioError, match='no scenario given'):
         resolve_scenario('', SHIPPED)
