@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,7 @@ from omnibase_control.scenario import parse_scenario
 from omnibase_model import BaseParameters
 from omnibase_sim.parameters import PHYSICAL_PARAMETERS
 from omnibase_sim.simulation import Simulation
+from ros_harness import NodeProcess, call_until_answered
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / 'ros2_ws/src/omnibase_control/config/scenarios/identify.yaml'
@@ -127,6 +129,26 @@ def test_shipped_scenario_parameter_file_reproduces_odometry(tmp_path: Path) -> 
     assert 'identified: m_b 11' in format_summary(identify_bag(bag))
 
 
+@pytest.mark.slow
+def test_simulator_node_takes_the_parameter_file(tmp_path: Path, test_node) -> None:
+    """The installed simulator started with ``--ros-args --params-file`` holds the identified values."""
+    from rclpy.parameter import parameter_value_to_python
+    from rclpy.parameter_client import AsyncParameterClient
+    snapshots, _ = _run('light-friction')
+    out = tmp_path / 'identified.yaml'
+    assert main([str(write_run(tmp_path / 'bag', PARAMETER_SETS['light-friction'], snapshots)),
+                 '--params-file', str(out)]) == 0
+    written = yaml.safe_load(out.read_text())['/**/simulator']['ros__parameters']
+    namespace = f'identify_{os.getpid()}'  # apart from any other simulator on this domain
+    with NodeProcess('omnibase_sim', 'simulator', params={'start_paused': True}, params_file=out,
+                     namespace=f'/{namespace}') as simulator:
+        client = AsyncParameterClient(test_node, f'/{namespace}/simulator')
+        assert client.wait_for_services(timeout_sec=60.0), simulator.output()
+        response = call_until_answered(test_node, lambda: client.get_parameters(list(written)))
+        assert response is not None, simulator.output()
+        assert dict(zip(written, map(parameter_value_to_python, response.values))) == written
+
+
 def test_json_and_given_geometry(tmp_path: Path, capsys) -> None:
     params = PARAMETER_SETS['heavy-no-friction']
     snapshots, _ = _run('heavy-no-friction')
@@ -139,6 +161,23 @@ def test_json_and_given_geometry(tmp_path: Path, capsys) -> None:
     assert all(abs(document['parameters'][key]['estimate'] / getattr(params, key) - 1.0) < 0.01
                for key in ('base_mass', 'base_inertia', 'wheel_inertia'))
     assert document['fit']['max_position_error'] < 1e-3
+
+
+@pytest.mark.parametrize('args', [['--wheel-radius', 'nan'], ['--base-radius', '-0.1'], ['--wheel-radius', '1e308'],
+                                  ['--window', 'inf'], ['--window', '0']], ids=str)
+def test_bad_arguments_end_in_one_line(tmp_path: Path, capsys, args: list[str]) -> None:
+    snapshots, _ = _run('default')
+    bag = write_run(tmp_path / 'bag', PARAMETER_SETS['default'], snapshots[:50])
+    assert main([str(bag), *args]) == 1
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and err.startswith('identify: ') and ('geometry' in err or 'window' in err)
+
+
+def test_not_a_bag_ends_in_one_line(tmp_path: Path, capsys) -> None:
+    (tmp_path / 'junk.mcap').write_bytes(b'\x89MCAP0\r\n truncated')
+    assert main([str(tmp_path / 'junk.mcap'), '--wheel-radius', '0.04', '--base-radius', '0.13']) == 1
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and err.startswith('identify: ')
 
 
 def _refusal(tmp_path: Path, capsys, snapshots, params=PARAMETER_SETS['default'], **options) -> str:

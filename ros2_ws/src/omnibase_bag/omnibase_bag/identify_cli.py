@@ -42,6 +42,8 @@ DEFAULT_SUBSTEPS = 10
 """Integrator steps per sample interval in the re-simulation when the bag does not give the simulator's rates."""
 ABSURD = 1e6
 """Recorded magnitudes above this (m, m/s, rad, rad/s, N m) are refused as corrupt."""
+MAX_GEOMETRY = 100.0
+"""m: r and L above this are refused (no wheeled base is that large; the arithmetic would be meaningless)."""
 _SYMBOLS = {'base_mass': ('m_b', 'kg'), 'base_inertia': ('I_b', 'kg m^2'), 'wheel_inertia': ('J_r', 'kg m^2'),
             'wheel_friction': ('b', 'N m s/rad')}
 
@@ -157,6 +159,9 @@ def identify_bag(path: str | Path, *, wheel_radius: float | None = None, base_ra
         geometry = BaseParameters(wheel_radius=r, base_radius=L)
     except ParameterError as error:
         raise BagError(f'geometry: {error}') from None
+    if max(geometry.wheel_radius, geometry.base_radius) > MAX_GEOMETRY:
+        raise BagError(f'geometry: r = {geometry.wheel_radius:g} m, L = {geometry.base_radius:g} m; each must be '
+                       f'<= {MAX_GEOMETRY:g} m')
     if not (isinstance(window, (int, float)) and math.isfinite(window) and 0.0 < window <= 60.0):
         raise BagError(f'window {window!r} must be a number of seconds in (0, 60]')
     record, source = motion_record(read_series(bag, namespace), geometry.wheel_radius, geometry.base_radius)
