@@ -75,10 +75,11 @@ def _noisy(snapshots: list[Snapshot], params: BaseParameters, rate_noise: float,
 
 def write_run(directory: Path, params: BaseParameters, snapshots: list[Snapshot], commands: list = (), *,
               rate_noise: float = 0.0, torque_noise: float = 0.0, seed: int = 0,
-              efforts: bool = True, run_parameters: bool = True) -> Path:
+              efforts: bool = True, run_parameters: bool = True, odom_every: int = 1) -> Path:
     """A bag of odom and joint_states (and wheel_torque_cmd when ``commands``) from the snapshots.
 
-    ``efforts=False`` leaves the joint_states effort empty (then only wheel_torque_cmd has torques).
+    ``efforts=False`` leaves the joint_states effort empty (then only wheel_torque_cmd has torques);
+    ``odom_every`` > 1 writes odom at every that many joint states only (a slower odometry node).
     """
     if rate_noise or torque_noise:
         snapshots = _noisy(snapshots, params, rate_noise, torque_noise, seed)
@@ -88,10 +89,11 @@ def write_run(directory: Path, params: BaseParameters, snapshots: list[Snapshot]
         channel = {name: bag.add_topic(f'/{name}', kind, source.definition(kind)) for name, kind in (
             ('odom', 'nav_msgs/msg/Odometry'), ('joint_states', 'sensor_msgs/msg/JointState'),
             *((('wheel_torque_cmd', 'omnibase_msgs/msg/WheelTorqueCommand'),) if commands else ()))}
-        for snap in snapshots:
+        for k, snap in enumerate(snapshots):
             payloads = messages.serialize(snap, transform=False)
             joint_state = payloads.joint_state if efforts else _without_efforts(payloads.joint_state)
-            bag.write(channel['odom'], snap.time_ns, payloads.odometry, snap.time_ns)
+            if k % odom_every == 0:
+                bag.write(channel['odom'], snap.time_ns, payloads.odometry, snap.time_ns)
             bag.write(channel['joint_states'], snap.time_ns, joint_state, snap.time_ns)
         for stamp, torque in commands:
             bag.write(channel['wheel_torque_cmd'], stamp, _torque_command(stamp, torque), stamp)

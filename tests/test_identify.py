@@ -90,6 +90,14 @@ def test_torques_from_wheel_torque_cmd(tmp_path: Path) -> None:
     assert all(abs(error) < 0.01 for error in _errors(result, params).values())
 
 
+def test_odometry_at_a_lower_rate(tmp_path: Path) -> None:
+    """odom at 20 Hz beside joint_states at 100 Hz: the twist and yaw come from the wheels (2)."""
+    params = PARAMETER_SETS['small-friction']
+    snapshots, _ = _run('small-friction')
+    result = identify_bag(write_run(tmp_path / 'bag', params, snapshots, odom_every=5))
+    assert all(abs(error) < 0.01 for error in _errors(result, params).values())
+
+
 def _simulator_parameters(path: Path) -> BaseParameters:
     """The parameter file as the simulator takes it: /**/simulator, keys and ranges of its declarations."""
     document = yaml.safe_load(path.read_text())

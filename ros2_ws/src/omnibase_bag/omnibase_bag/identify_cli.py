@@ -24,11 +24,10 @@ import numpy as np
 import yaml
 from omnibase_model import BaseParameters
 from omnibase_model.exceptions import ParameterError
-from omnibase_model.kinematics import chassis_to_wheel_rates
+from omnibase_model.kinematics import chassis_to_wheel_rates, wheel_rates_to_chassis
 
 from .errors import BagError
 from .identify import PARAMETER_NAMES, Estimate, IdentificationError, MotionRecord, identify, resimulate
-from .offline import _aligned
 from .reader import BagReader
 from .run_parameters import RUN_PARAMETERS_FILE, read_run_parameters
 from .series import RunSeries, read_series
@@ -90,30 +89,52 @@ def _check_values(name: str, values: np.ndarray, t: np.ndarray) -> None:
                                   f'{ABSURD:g}); the recording is corrupt there')
 
 
+def _interpolate(t: np.ndarray, t_samples: np.ndarray, values: np.ndarray) -> np.ndarray:
+    return np.column_stack([np.interp(t, t_samples, column) for column in values.T])
+
+
 def motion_record(run: RunSeries, wheel_radius: float, base_radius: float) -> tuple[MotionRecord, str]:
-    """The samples of ``run`` at the odometry stamps, and where the torques came from."""
+    """The samples of ``run`` at the joint_states stamps inside the odometry's span, and where the torques came from.
+
+    The torque over (t_{k-1}, t_k] is the effort stamped t_k, or else the newest wheel_torque_cmd
+    stamped at or before t_{k-1}.  When the odometry has other stamps than the joint states (another
+    node's clock or rate), the twist comes from the wheel rates, eta = E^-1 Omega_r (2), the yaw
+    from the wheel angles, phi = phi_0 + r/(3L) sum(theta_r - theta_r0) (third row of E^-1), and
+    x, y by linear interpolation of the odometry.
+    """
     odom, joints, commands = run.get('odom'), run.get('joint_states'), run.get('wheel_torque_cmd')
     if odom is None or joints is None:
         raise IdentificationError('the bag needs odom and joint_states (found: '
                                   f"{', '.join(sorted(run.series)) or 'none'})")
-    rows = _aligned(joints, odom.stamp_ns, 'odom')
-    t = odom.t - odom.t[0]
+    geometry = BaseParameters(wheel_radius=wheel_radius, base_radius=base_radius)
+    inside = (joints.stamp_ns >= odom.stamp_ns.min()) & (joints.stamp_ns <= odom.stamp_ns.max())
+    stamps = joints.stamp_ns[inside]
+    t = (stamps - stamps[0]) * 1e-9 if len(stamps) else np.zeros(0)
+    angles = joints['position'][inside] if 'position' in joints.values else None
+    rates = joints['velocity'][inside] if 'velocity' in joints.values else None
+    pose = np.column_stack([odom['position'], np.unwrap(odom['yaw'])])
+    twist = odom['twist']
+    row = {int(stamp): k for k, stamp in enumerate(odom.stamp_ns)}
+    if all(int(stamp) in row for stamp in stamps):
+        rows = [row[int(stamp)] for stamp in stamps]
+        pose, twist = pose[rows], twist[rows]
+    else:
+        t_odom = (odom.stamp_ns - stamps[0]) * 1e-9
+        pose, twist = _interpolate(t, t_odom, pose), _interpolate(t, t_odom, twist)
+        if rates is not None:
+            twist = wheel_rates_to_chassis(geometry, rates)  # (2), one row per sample
+        if angles is not None:
+            pose[:, 2] = pose[0, 2] + wheel_radius / (3.0 * base_radius) * (angles - angles[0]).sum(axis=1)
+    if rates is None:
+        rates = chassis_to_wheel_rates(geometry, twist)  # Omega_r = E eta (1)
     if 'effort' in joints.values:
-        torque, source = joints['effort'][rows], 'joint_states effort'
+        torque, source = joints['effort'][inside], 'joint_states effort'
     elif commands is not None:
-        held = _aligned(commands, odom.stamp_ns[:-1], 'odom')  # the command stamped t_{k-1} acts until t_k
-        torque, source = np.vstack([np.zeros((1, 3)), commands['torque'][held]]), 'wheel_torque_cmd'
+        held = np.searchsorted(commands.stamp_ns, stamps[:-1], side='right') - 1  # newest at or before t_{k-1}
+        torque = np.vstack([np.zeros((1, 3)), np.where((held >= 0)[:, None], commands['torque'][held], 0.0)])
+        source = 'wheel_torque_cmd'
     else:
         raise IdentificationError('no torque: joint_states has no efforts and the bag has no wheel_torque_cmd')
-    pose = np.column_stack([odom['position'], odom['yaw']])
-    pose[:, 2] = np.unwrap(pose[:, 2])
-    twist = odom['twist']
-    angles = joints['position'][rows] if 'position' in joints.values else None
-    if 'velocity' in joints.values:
-        rates = joints['velocity'][rows]
-    else:
-        rates = chassis_to_wheel_rates(BaseParameters(wheel_radius=wheel_radius, base_radius=base_radius),
-                                       twist.T).T  # Omega_r = E eta (1)
     for name, values in (('odom pose', pose), ('odom twist', twist), (source, torque), ('joint_states velocity', rates),
                          *((('joint_states position', angles),) if angles is not None else ())):
         _check_values(name, values, t)
