@@ -163,6 +163,8 @@ def test_json_and_given_geometry(tmp_path: Path, capsys) -> None:
     bag = write_run(tmp_path / 'bag', params, snapshots, run_parameters=False)
     assert main([str(bag), '--json']) == 1
     assert 'give --wheel-radius and --base-radius' in capsys.readouterr().err
+    summary = format_summary(identify_bag(bag, simulated=params))
+    assert summary.startswith('  identified: m_b 18') and '(simulated 18, ' in summary
     assert main([str(bag), '--json', '--wheel-radius', '0.05', '--base-radius', '0.2']) == 0
     document = json.loads(capsys.readouterr().out)
     assert document['parameters']['base_mass']['true'] is None

@@ -161,8 +161,13 @@ def _fit(record: MotionRecord, params: BaseParameters, substeps: int) -> Fit:
 
 
 def identify_bag(path: str | Path, *, wheel_radius: float | None = None, base_radius: float | None = None,
-                 window: float = DEFAULT_WINDOW, namespace: str | None = None) -> IdentificationResult:
+                 window: float = DEFAULT_WINDOW, namespace: str | None = None,
+                 simulated: BaseParameters | None = None) -> IdentificationResult:
     """Identify the base recorded in the bag at ``path`` (see the module docstring).
+
+    ``simulated``: the parameters the recording was simulated with (a caller that ran the
+    simulator, such as the demo): the true values to compare with, and r, L unless given;
+    without it they come from the bag's run_parameters.yaml.
 
     Raises
     ------
@@ -171,7 +176,7 @@ def identify_bag(path: str | Path, *, wheel_radius: float | None = None, base_ra
         cannot identify a parameter; the message is one line.
     """
     bag = BagReader(path)
-    recorded = _recorded_parameters(Path(path))
+    recorded = dataclasses.asdict(simulated) if simulated is not None else _recorded_parameters(Path(path))
     r = wheel_radius if wheel_radius is not None else recorded.get('wheel_radius')
     L = base_radius if base_radius is not None else recorded.get('base_radius')
     if r is None or L is None:
