@@ -19,7 +19,9 @@ import pytest
 import yaml
 from identify_runs import PHYSICS_RATE, PUBLISH_RATE, closed_loop, write_run
 from omnibase_bag.identify import PARAMETER_NAMES
-from omnibase_bag.identify_cli import format_summary, identify_bag, main
+from omnibase_bag.identify_bag import identify_bag
+from omnibase_bag.identify_cli import main
+from omnibase_bag.identify_report import format_summary
 from omnibase_bag.reader import BagReader
 from omnibase_bag.series import read_series
 from omnibase_control.scenario import parse_scenario
