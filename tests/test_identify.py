@@ -92,11 +92,15 @@ def test_torques_from_wheel_torque_cmd(tmp_path: Path) -> None:
     assert all(abs(error) < 0.01 for error in _errors(result, params).values())
 
 
-def test_odometry_at_a_lower_rate(tmp_path: Path) -> None:
-    """odom at 20 Hz beside joint_states at 100 Hz: the twist and yaw come from the wheels (2)."""
+def test_odometry_at_a_lower_rate_and_wrapping_encoders(tmp_path: Path) -> None:
+    """odom at 20 Hz beside joint_states at 100 Hz: the twist and yaw come from the wheels (2), whose
+    angles here wrap to [-pi, pi) as some encoders report them."""
     params = PARAMETER_SETS['small-friction']
     snapshots, _ = _run('small-friction')
-    result = identify_bag(write_run(tmp_path / 'bag', params, snapshots, odom_every=5))
+    wrapped = [snap._replace(wheel_angles=[(a + np.pi) % (2 * np.pi) - np.pi for a in snap.wheel_angles])
+               for snap in snapshots]
+    assert max(abs(a) for snap in snapshots for a in snap.wheel_angles) > 10.0
+    result = identify_bag(write_run(tmp_path / 'bag', params, wrapped, odom_every=5))
     assert all(abs(error) < 0.01 for error in _errors(result, params).values())
 
 

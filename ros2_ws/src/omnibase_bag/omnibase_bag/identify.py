@@ -61,7 +61,7 @@ from omnibase_model.kinematics import wheel_matrix
 from .errors import BagError
 
 __all__ = ['PARAMETER_NAMES', 'Estimate', 'IdentificationError', 'MotionRecord', 'Resimulation', 'identify',
-           'resimulate']
+           'regression', 'resimulate']
 
 Array = NDArray[np.float64]
 
@@ -100,7 +100,7 @@ class MotionRecord:
     t : ndarray, shape (n,)
         Sample times (s), increasing.
     pose : ndarray, shape (n, 3)
-        [x, y, yaw] in the fixed frame (m, m, rad).
+        [x, y, yaw] in the fixed frame (m, m, rad), yaw unwrapped (continuous).
     twist : ndarray, shape (n, 3)
         Chassis velocity eta = [vx, vy, wz] (m/s, m/s, rad/s).
     wheel_rates : ndarray, shape (n, 3)

@@ -98,7 +98,7 @@ def motion_record(run: RunSeries, wheel_radius: float, base_radius: float) -> tu
     inside = (joints.stamp_ns >= odom.stamp_ns.min()) & (joints.stamp_ns <= odom.stamp_ns.max())
     stamps = joints.stamp_ns[inside]
     t = (stamps - stamps[0]) * 1e-9 if len(stamps) else np.zeros(0)
-    angles = joints['position'][inside] if 'position' in joints.values else None
+    angles = np.unwrap(joints['position'][inside], axis=0) if 'position' in joints.values else None  # encoders may wrap
     rates = joints['velocity'][inside] if 'velocity' in joints.values else None
     pose = np.column_stack([odom['position'], np.unwrap(odom['yaw'])])
     twist = odom['twist']
