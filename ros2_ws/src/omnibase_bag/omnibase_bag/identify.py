@@ -55,7 +55,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
-from omnibase_model import BaseParameters, MidpointIntegrator, chassis_to_world, mass_matrix, output, world_to_chassis
+from omnibase_model import BaseParameters, MidpointIntegrator, chassis_to_world, mass_matrix, world_to_chassis
 from omnibase_model.kinematics import wheel_matrix
 
 from .errors import BagError
@@ -303,7 +303,7 @@ def resimulate(record: MotionRecord, params: BaseParameters, steps_per_interval:
     x0, y0, phi0 = record.pose[0]
     momentum = mass_matrix(params) @ chassis_to_world(phi0, record.twist[0])  # ptilde = M qdot (19), (1)
     state = [x0, y0, phi0, *momentum.tolist(), 0.0, 0.0, 0.0]
-    poses, twists = [list(record.pose[0])], [record.twist[0]]
+    states = [state[:6]]
     stamps_ns = np.round(record.t * 1e9).astype(np.int64)
     for k in range(1, len(record.t)):
         interval = int(stamps_ns[k] - stamps_ns[k - 1])
@@ -313,6 +313,7 @@ def resimulate(record: MotionRecord, params: BaseParameters, steps_per_interval:
         u = [0.0, 0.0, 0.0, *record.torque[k].tolist()]  # held over (t_{k-1}, t_k]
         for _ in range(steps_per_interval):
             integrator.step(state, u)
-        poses.append(state[:3])
-        twists.append(world_to_chassis(state[2], output(params, np.array(state[:6]))[:3]))  # eta = R qdot (1)
-    return Resimulation(np.array(poses), np.array(twists))
+        states.append(state[:6])
+    states = np.array(states)
+    qdot = states[:, 3:] / np.array(params.mass_matrix_diagonal)  # qdot = M^-1 ptilde (20)
+    return Resimulation(states[:, :3], world_to_chassis(states[:, 2], qdot))  # eta = R qdot (1)
