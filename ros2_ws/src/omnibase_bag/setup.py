@@ -26,6 +26,7 @@ setup(
             'analyze = omnibase_bag.analyze:main',
             'repair = omnibase_bag.repair:main',
             'live_view = omnibase_bag.live_view:main',
+            'identify = omnibase_bag.identify_cli:main',
         ],
     },
 )
