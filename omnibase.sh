@@ -2,6 +2,7 @@
 # omnibase: one entry point that sets up, builds and runs the workspace from a fresh clone.
 #
 #   ./omnibase.sh demo [args]        the main job: drive the simulated base, record it, report on it
+#                                    (ros2 run omnibase_bringup demo; --help lists its options)
 #   ./omnibase.sh test [pytest args] every test (tests/ and each package's test/)
 #   ./omnibase.sh setup              only set up and build
 #   ./omnibase.sh run PKG EXE [args] start an installed executable, as `ros2 run PKG EXE` does
@@ -124,7 +125,7 @@ verb=${1:-help}
 case "$verb" in
   setup) setup ;;
   test) setup; cd "$ROOT"; exec python -m pytest "$@" ;;
-  demo) setup; run_installed omnibase_sim demo "$@" ;;
+  demo) setup; run_installed omnibase_bringup demo "$@" ;;
   run) setup; run_installed "$@" ;;
   *) sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; [ "$verb" = help ] ;;
 esac

@@ -22,6 +22,7 @@ def test_the_node_packages_declare_their_executables() -> None:
     assert {'simulator'} <= set(declared['omnibase_sim'])
     assert {'controller', 'scenario_player'} <= set(declared['omnibase_control'])
     assert {'recorder', 'replay', 'analyze'} <= set(declared['omnibase_bag'])
+    assert {'demo', 'suite'} <= set(declared['omnibase_bringup'])
 
 
 def test_a_missing_executable_is_reported(tmp_path: Path) -> None:

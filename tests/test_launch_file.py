@@ -8,7 +8,7 @@ from ros_harness import INSTALL
 launch = pytest.importorskip('launch', reason='the ROS `launch` package is not installed (stock installs have it)')
 launch_ros = pytest.importorskip('launch_ros', reason='launch_ros is not installed (stock installs have it)')
 
-LAUNCH_FILE = INSTALL / 'omnibase_sim' / 'share' / 'omnibase_sim' / 'launch' / 'bringup.launch.py'
+LAUNCH_FILE = INSTALL / 'omnibase_bringup' / 'share' / 'omnibase_bringup' / 'launch' / 'bringup.launch.py'
 
 
 def _nodes(arguments: dict[str, str]) -> list:

@@ -11,8 +11,6 @@
   <exec_depend>omnibase_model</exec_depend>
   <exec_depend>omnibase_msgs</exec_depend>
   <exec_depend>omnibase_ros</exec_depend>
-  <exec_depend>omnibase_control</exec_depend>  <!-- the demo's controller and scenario player -->
-  <exec_depend>omnibase_bag</exec_depend>  <!-- the demo's recorder and analysis -->
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

@@ -2,8 +2,8 @@
 
 Executables (``ros2 run omnibase_bag ...``)
     ``recorder`` (:mod:`.recorder_node`), ``replay`` (:mod:`.replay`), ``analyze`` (:mod:`.analyze`),
-    ``repair`` (:mod:`.repair`); ``python -m omnibase_bag.regenerate`` (:mod:`.regenerate`) records
-    scripted closed loops (the CI bags of ``tests/data``).
+    ``repair`` (:mod:`.repair`).  The CI bags of ``tests/data`` are recorded by
+    ``python -m omnibase_bringup.regenerate``.
 
 ROS-free modules
     :mod:`.definitions` (schema text as rosbag2 builds it), :mod:`.qos` (offered QoS profiles),

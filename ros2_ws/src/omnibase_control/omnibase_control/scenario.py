@@ -138,7 +138,9 @@ def load_scenario(path: str | Path) -> Scenario:
     except OSError as error:
         raise ScenarioError(f'{path}: cannot read ({error.strerror})') from None
     except yaml.YAMLError as error:
-        raise ScenarioError(f'{path}: not valid YAML ({error})') from None
+        mark = getattr(error, 'problem_mark', None)
+        where = f'line {mark.line + 1}, column {mark.column + 1}: ' if mark is not None else ''
+        raise ScenarioError(f"{path}: not valid YAML ({where}{getattr(error, 'problem', None) or error})") from None
     return parse_scenario(data, str(path))
 
 

@@ -1,22 +1,15 @@
-"""The ``main()`` of an omnibase node: spin, stop cleanly, never end on a traceback for bad input."""
+"""The ``main()`` of omnibase nodes, one or several in one process: spin, stop cleanly, never end on a traceback for bad input."""
 from __future__ import annotations
 
 import signal
 import sys
 from collections.abc import Callable, Sequence
-from typing import Protocol
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.context import Context
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
-
-
-class StoppableNode(Protocol):
-    """A node that may have a last action before it is destroyed (a zero command, a closed file)."""
-
-    def get_logger(self): ...
-    def destroy_node(self) -> None: ...
 
 
 SIGNAL_CHECK_PERIOD = 0.2  # s: how often the executor returns to Python, where signals are handled
@@ -26,15 +19,43 @@ def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
-def _spin(node: Node) -> None:
+class RunContext(Context):
+    """A context whose ``try_shutdown()`` from a node only asks the run to end.
+
+    A node ends its process by shutting its context down (the scenario player when its scenario is
+    done, the simulator through ``shutdown_trigger`` when its physics thread failed).  Shut down
+    at once, the context would take the other nodes' publishers with it before their last action
+    (a zero torque, a finished bag); so here the request only ends the spin, and ``finish()``
+    shuts the context down after every node's ``on_shutdown()``.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._end_requested = False
+
+    @property
+    def end_requested(self) -> bool:
+        """Whether a node asked the run to end."""
+        return self._end_requested
+
+    def try_shutdown(self) -> None:
+        self._end_requested = True
+
+    def finish(self) -> None:
+        """Shut the context down, if not already shut down."""
+        super().try_shutdown()
+
+
+def _spin(context: RunContext, nodes: Sequence[Node], executor: Executor) -> None:
     """Spin like ``rclpy.spin``, but come back to Python now and then so that signals are seen."""
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
+    for node in nodes:
+        executor.add_node(node)
     try:
-        while rclpy.ok():
+        while context.ok() and not context.end_requested:
             executor.spin_once(timeout_sec=SIGNAL_CHECK_PERIOD)
     finally:
-        executor.remove_node(node)
+        for node in nodes:
+            executor.remove_node(node)
         executor.shutdown()
 
 
@@ -49,25 +70,35 @@ def shutdown_trigger(node: Node) -> Callable[[], None]:
     return guard.trigger
 
 
-def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -> int:
-    """Create the node, spin it until SIGINT/SIGTERM, run its ``on_shutdown()``, return an exit code.
+def run_node(make_node: Callable[..., Node], args: Sequence[str] | None = None) -> int:
+    """Run one node as ``run_nodes`` does: the ``main()`` of each node's executable."""
+    return run_nodes([make_node], args)
 
-    rclpy's own signal handlers would shut the context down before a node could publish its last
-    message, so SIGINT and SIGTERM raise KeyboardInterrupt here instead, and the context is shut
-    down after ``on_shutdown()``; the executor wakes every ``SIGNAL_CHECK_PERIOD`` so that Python
-    sees the signal even on an idle node.  A ValueError while the node is built (an invalid parameter) is
-    logged as one line and gives exit code 2; otherwise the code is the node's ``exit_code``
-    attribute (a failure it logged itself), 0 when it has none.
+
+def run_nodes(makers: Sequence[Callable[..., Node]], args: Sequence[str] | None = None,
+              executor: Callable[..., Executor] = SingleThreadedExecutor) -> int:
+    """Create the nodes, spin them in one executor until SIGINT/SIGTERM or a node ends the run.
+
+    Each maker is called with ``context=``, in order (a node class, or a function taking
+    ``**kwargs``).  At the end each node's ``on_shutdown()`` runs, in the same order (its last
+    action: a zero command, a finished bag), then the nodes are destroyed and the context shut
+    down.  rclpy's own signal handlers would shut the context down before that, so SIGINT and
+    SIGTERM raise KeyboardInterrupt here instead; the executor wakes every ``SIGNAL_CHECK_PERIOD``
+    so that Python sees the signal even on idle nodes.  A ValueError while a node is built (an
+    invalid parameter) is logged as one line and gives exit code 2; otherwise the code is the first
+    non-zero ``exit_code`` attribute of the nodes (a failure a node logged itself), else 0.
     """
-    rclpy.init(args=list(args) if args is not None else None,
+    context = RunContext()
+    rclpy.init(args=list(args) if args is not None else None, context=context,
                signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGINT, _interrupt)
     signal.signal(signal.SIGTERM, _interrupt)
-    node = None
+    nodes: list[Node] = []
     code = 0
     try:
-        node = make_node()
-        _spin(node)
+        for make_node in makers:
+            nodes.append(make_node(context=context))
+        _spin(context, nodes, executor(context=context))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as error:
@@ -76,10 +107,11 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        if node is not None:
+        for node in nodes:
             on_shutdown = getattr(node, 'on_shutdown', None)
-            if on_shutdown is not None and rclpy.ok():
+            if on_shutdown is not None and context.ok():
                 on_shutdown()
+        for node in reversed(nodes):
             node.destroy_node()
-        rclpy.try_shutdown()
-    return code or getattr(node, 'exit_code', 0)
+        context.finish()
+    return code or next((node.exit_code for node in nodes if getattr(node, 'exit_code', 0)), 0)

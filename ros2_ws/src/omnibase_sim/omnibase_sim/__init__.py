@@ -9,5 +9,4 @@
 - :mod:`omnibase_sim.parameters`: the parameter table (``config/simulator.yaml`` lists it).
 - :mod:`omnibase_sim.scheduling`: SCHED_FIFO for the paced physics thread.
 - :mod:`omnibase_sim.diagnostics`: the real-time factor and late steps of each report.
-- :mod:`omnibase_sim.demo`: the main job (``ros2 run omnibase_sim demo``).
 """

@@ -1,8 +1,8 @@
 """Bring up one simulated omnibase: simulator, controller and, optionally, the recorder.
 
-    ros2 launch omnibase_sim bringup.launch.py
-    ros2 launch omnibase_sim bringup.launch.py namespace:=robot1 record:=true bag:=/tmp/run1
-    ros2 launch omnibase_sim bringup.launch.py params_file:=my_base.yaml
+    ros2 launch omnibase_bringup bringup.launch.py
+    ros2 launch omnibase_bringup bringup.launch.py namespace:=robot1 record:=true bag:=/tmp/run1
+    ros2 launch omnibase_bringup bringup.launch.py params_file:=my_base.yaml
 
 ``params_file`` (optional) is applied after each package's own ``config/*.yaml`` and may set
 parameters of any of the nodes by name (``simulator``, ``controller``, ``recorder``) or with

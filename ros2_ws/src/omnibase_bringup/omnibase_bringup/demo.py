@@ -1,0 +1,189 @@
+"""``ros2 run omnibase_bringup demo``: the main job, headless, in one command.
+
+Runs the simulator, the controller, the scenario player and the recorder in lockstep (so the run
+is repeatable bit for bit and goes as fast as the machine allows), by default as nodes sharing one
+process (``suite``), with ``--processes`` one process each; waits for the scenario to end, stops
+every node cleanly, analyses the bag, and prints a short summary with the run's speed (sim seconds
+over wall seconds of the scenario).  With ``--real-time`` the nodes run free instead, the
+simulator paced at real time, as with a teleop.  Everything lands in one run folder: the bag, the
+figures, ``metrics.json``, the nodes' parameter file and their logs.  Bad arguments (an unknown
+scenario, an unreadable scenario file, an output folder that exists or cannot be made) end at
+once, before any node starts, in one line naming them.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from rclpy.node import Node
+
+from omnibase_control.scenario import Scenario, ScenarioError
+from omnibase_ros.processes import NodeProcess
+
+from .cli import OneLineParser
+from .orchestration import (CONTROLLER, EXECUTOR_NAMES, PLAYER, ClosedLoopRun, checked_scenario, new_folder,
+                            node_parameters)
+
+CONTROL_RATE = 200  # Hz: the controller's rate, and the simulator's publish rate in lockstep
+ANALYSIS_TIMEOUT = 120.0  # s of wall time for the analysis of the bag
+
+
+@dataclass(frozen=True)
+class DemoRun:
+    """What a finished demo run gives its reports."""
+
+    scenario: Scenario
+    folder: Path
+    lockstep: bool
+    one_process: bool
+    wall_seconds: float  # from the simulator's resume to the end of the scenario
+    metrics: dict[str, Any]  # analyze's metrics.json
+
+
+def _positive_seconds(text: str) -> float:
+    """A wall time limit (s): a number in (0, 1e6)."""
+    try:
+        seconds = float(text)
+    except ValueError:
+        seconds = float('nan')
+    if not 0.0 < seconds < 1e6:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a number of seconds in (0, 1e6)')
+    return seconds
+
+
+def parse_arguments(argv: list[str]) -> argparse.Namespace:
+    """The demo's command line."""
+    parser = OneLineParser(prog='omnibase demo', description=__doc__.splitlines()[0])
+    parser.add_argument('--scenario', default='strafe_spin',
+                        help='scenario name (square, strafe_spin, circle) or YAML file (default: strafe_spin)')
+    parser.add_argument('--output', type=Path, default=None,
+                        help='run folder, new (default: runs/<date>-<scenario> in the working directory)')
+    parser.add_argument('--real-time', action='store_true',
+                        help='run the nodes free, the simulator paced at real time, instead of in lockstep')
+    parser.add_argument('--processes', action='store_true',
+                        help='run each node in its own process instead of all in one (suite)')
+    parser.add_argument('--executor', choices=EXECUTOR_NAMES, default=EXECUTOR_NAMES[0],
+                        help='executor of the one-process suite (default: single)')
+    parser.add_argument('--timeout', type=_positive_seconds, default=300.0, help='wall seconds before giving up')
+    return parser.parse_args(argv)
+
+
+@contextmanager
+def orchestrator() -> Iterator[Node]:
+    """An rclpy node of the demo itself, to watch the graph and call the simulator's resume."""
+    rclpy.init()
+    node = rclpy.create_node('omnibase_demo')
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def drive(args: argparse.Namespace, scenario_file: Path, folder: Path) -> float:
+    """Run the nodes until the scenario has ended; the wall seconds of the scenario."""
+    # In lockstep the controller takes dt from the state stamps and the player ticks on its own
+    # /clock subscription: on sim time each would also wake for every physics step's /clock.
+    sim_time = {'use_sim_time': args.real_time}
+    extra = {CONTROLLER: {**sim_time, 'control_rate': float(CONTROL_RATE)}, PLAYER: sim_time}
+    parameters = node_parameters(scenario_file, folder / 'bag', CONTROL_RATE, lockstep=not args.real_time,
+                                 real_time_factor=1.0 if args.real_time else 0.0, extra=extra)
+    with orchestrator() as node, ClosedLoopRun(parameters, folder / 'parameters.yaml', folder / 'logs',
+                                               one_process=not args.processes, executor=args.executor) as run:
+        run.wait_until_connected(node)
+        run.resume(node)
+        wall = run.wait_until_done(node, args.timeout)
+        run.stop()
+    return wall
+
+
+def analyse(folder: Path) -> dict[str, Any]:
+    """Run ``analyze`` on the run's bag; its metrics."""
+    with NodeProcess('omnibase_bag', 'analyze', args=[str(folder / 'bag'), '-o', str(folder / 'analysis')],
+                     log_path=folder / 'logs' / 'analyze.log') as analysis:
+        if analysis.wait(ANALYSIS_TIMEOUT) != 0:
+            raise RuntimeError(f'the analysis failed: {analysis.output().strip()[-2000:]}')
+    return json.loads((folder / 'analysis' / 'metrics.json').read_text())
+
+
+def speed_report(run: DemoRun) -> list[str]:
+    """The run's speed: sim seconds of the scenario over its wall seconds."""
+    sim = run.scenario.duration
+    clock = (run.metrics.get('topics') or {}).get('/clock') or {}
+    how = 'nodes in one process' if run.one_process else 'one process per node'
+    return [f'  speed: {sim:.1f} s of sim time in {run.wall_seconds:.2f} s of wall time, '
+            f'{sim / run.wall_seconds:.1f}x real time ({how}; {clock.get("count", 0)} physics steps recorded)']
+
+
+def tracking_report(run: DemoRun) -> list[str]:
+    """Velocity tracking RMS of the run."""
+    tracking = run.metrics.get('velocity_tracking') or {}
+    return ['  velocity tracking RMS: ' + ', '.join(
+        f'{axis} {tracking[key]:.4f}' for axis, key in (('vx', 'rms_vx'), ('vy', 'rms_vy'), ('wz', 'rms_wz'))
+        if tracking.get(key) is not None) + ' (m/s, m/s, rad/s)']
+
+
+def energy_report(run: DemoRun) -> list[str]:
+    """The passivity balance of Sec. III-D and the Lyapunov function of Sec. V."""
+    energy = run.metrics.get('energy_balance') or {}
+    lyapunov = run.metrics.get('lyapunov') or {}
+    return [f'  energy balance: largest |H - H0 - (supplied - dissipated)| = '
+            f'{energy.get("max_abs_residual", float("nan")):.3e} J; net energy supplied '
+            f'{energy.get("supplied_energy", 0.0):.3e} J, dissipated {energy.get("dissipated_energy", 0.0):.3e} J',
+            f'  Lyapunov function V: largest rise between samples {lyapunov.get("max_increase", 0.0):.3e} J '
+            f'({lyapunov.get("increases", 0)} rises, where the command changes)']
+
+
+def files_report(run: DemoRun) -> list[str]:
+    """What the bag lacks and where the run's files are."""
+    return [f'  missing topics: {", ".join(run.metrics.get("missing_topics") or []) or "none"}',
+            f'  bag: {run.folder / "bag"}',
+            f'  figures and metrics.json: {run.folder / "analysis"}',
+            f'  node logs and parameters.yaml: {run.folder / "logs"}, {run.folder / "parameters.yaml"}']
+
+
+REPORTS: list[Callable[[DemoRun], list[str]]] = [speed_report, tracking_report, energy_report, files_report]
+"""The sections of the summary, in order; a further report (an identification summary, say) is one
+more function of a :class:`DemoRun` inserted here."""
+
+
+def summary(run: DemoRun) -> str:
+    """The summary the demo prints: a title line, then each of :data:`REPORTS`."""
+    lines = [f'omnibase demo: scenario {run.scenario.name}, {"lockstep" if run.lockstep else "free running"}']
+    for report in REPORTS:
+        lines += report(run)
+    return '\n'.join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run omnibase_bringup demo``."""
+    args = parse_arguments(sys.argv[1:] if argv is None else argv)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    try:
+        scenario_file, scenario = checked_scenario(args.scenario)
+        folder = new_folder(args.output or Path('runs') / f'{datetime.now():%Y%m%d-%H%M%S}-{scenario.name}',
+                            'output folder')
+        os.environ['ROS_LOG_DIR'] = str(folder / 'logs')
+        wall = drive(args, scenario_file, folder)
+        run = DemoRun(scenario, folder, not args.real_time, not args.processes, wall, analyse(folder))
+    except (ScenarioError, OSError, RuntimeError, TimeoutError) as error:
+        print(f'omnibase demo: {error}', file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print('omnibase demo: interrupted', file=sys.stderr)
+        return 130
+    print(summary(run))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
