@@ -28,12 +28,14 @@ from rclpy.node import Node
 
 from omnibase_control.scenario import Scenario, ScenarioError
 from omnibase_ros.processes import NodeProcess
+from omnibase_sim.parameters import SIMULATOR_PARAMETERS
 
 from .cli import OneLineParser
-from .orchestration import (CONTROLLER, EXECUTOR_NAMES, PLAYER, ClosedLoopRun, checked_scenario, new_folder,
-                            node_parameters)
+from .orchestration import (CONTROLLER, EXECUTOR_NAMES, PLAYER, SIMULATOR, ClosedLoopRun, checked_scenario,
+                            new_folder, node_parameters)
 
 CONTROL_RATE = 200  # Hz: the controller's rate, and the simulator's publish rate in lockstep
+PHYSICS_RATE = next(spec.default for spec in SIMULATOR_PARAMETERS if spec.name == 'physics_rate')
 ANALYSIS_TIMEOUT = 120.0  # s of wall time for the analysis of the bag
 
 
@@ -91,10 +93,12 @@ def orchestrator() -> Iterator[Node]:
 
 def drive(args: argparse.Namespace, scenario_file: Path, folder: Path) -> float:
     """Run the nodes until the scenario has ended; the wall seconds of the scenario."""
-    # In lockstep the controller takes dt from the state stamps and the player ticks on its own
-    # /clock subscription: on sim time each would also wake for every physics step's /clock.
+    # In lockstep the controller takes dt from the state stamps and the player ticks on /clock at
+    # control-period times: neither needs sim time, nor a /clock between state messages (a
+    # simulator without clock_period_steps ignores it and publishes every step's).
     sim_time = {'use_sim_time': args.real_time}
-    extra = {CONTROLLER: {**sim_time, 'control_rate': float(CONTROL_RATE)}, PLAYER: sim_time}
+    extra = {CONTROLLER: {**sim_time, 'control_rate': float(CONTROL_RATE)}, PLAYER: sim_time,
+             SIMULATOR: {} if args.real_time else {'clock_period_steps': PHYSICS_RATE // CONTROL_RATE}}
     parameters = node_parameters(scenario_file, folder / 'bag', CONTROL_RATE, lockstep=not args.real_time,
                                  real_time_factor=1.0 if args.real_time else 0.0, extra=extra)
     with orchestrator() as node, ClosedLoopRun(parameters, folder / 'parameters.yaml', folder / 'logs',
@@ -118,10 +122,9 @@ def analyse(folder: Path) -> dict[str, Any]:
 def speed_report(run: DemoRun) -> list[str]:
     """The run's speed: sim seconds of the scenario over its wall seconds."""
     sim = run.scenario.duration
-    clock = (run.metrics.get('topics') or {}).get('/clock') or {}
     how = 'nodes in one process' if run.one_process else 'one process per node'
     return [f'  speed: {sim:.1f} s of sim time in {run.wall_seconds:.2f} s of wall time, '
-            f'{sim / run.wall_seconds:.1f}x real time ({how}; {clock.get("count", 0)} physics steps recorded)']
+            f'{sim / run.wall_seconds:.1f}x real time ({how}; load average {os.getloadavg()[0]:.1f})']
 
 
 def tracking_report(run: DemoRun) -> list[str]:

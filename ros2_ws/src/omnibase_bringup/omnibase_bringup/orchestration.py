@@ -37,9 +37,10 @@ SUBSCRIBERS = {
 }
 """Who must be subscribed to what before the simulator resumes: the bag then starts at t = 0."""
 
-EXECUTOR_NAMES = ('single', 'multi')
-"""The executors of the one-process suite: rclpy's SingleThreadedExecutor (the default, the fastest
-here) and MultiThreadedExecutor.  rclpy.experimental.EventsExecutor is not offered: it refuses
+EXECUTOR_NAMES = ('static', 'single', 'multi')
+"""The executors of the one-process suite: the StaticSingleThreadedExecutor of
+:mod:`omnibase_bringup.executor` (the default, the fastest here), rclpy's SingleThreadedExecutor and
+MultiThreadedExecutor.  rclpy.experimental.EventsExecutor is not offered: it refuses
 guard conditions (the simulator's shutdown trigger), and with a timer in their place it took the
 messages of the recorder's polled subscriptions (403 of 6001 /clock recorded) and changed the
 lockstep run."""

@@ -29,11 +29,13 @@ from omnibase_ros.entry_point import run_nodes
 from omnibase_sim.simulator_node import SimulatorNode
 
 from .cli import OneLineParser
+from .executor import StaticSingleThreadedExecutor
 from .orchestration import CONTROLLER, EXECUTABLES, EXECUTOR_NAMES, PLAYER, RECORDER, SIMULATOR
 
 NODES: dict[str, Callable[..., Node]] = {SIMULATOR: SimulatorNode, CONTROLLER: ControllerNode,
                                          PLAYER: ScenarioPlayer, RECORDER: Recorder}
-EXECUTORS: dict[str, Callable[..., Executor]] = dict(zip(EXECUTOR_NAMES, (SingleThreadedExecutor, MultiThreadedExecutor)))
+EXECUTORS: dict[str, Callable[..., Executor]] = dict(zip(EXECUTOR_NAMES, (StaticSingleThreadedExecutor, SingleThreadedExecutor,
+                                                                           MultiThreadedExecutor)))
 DEFAULT_NODES = (SIMULATOR, CONTROLLER, PLAYER)
 
 
@@ -43,7 +45,8 @@ def parse_arguments(argv: list[str]) -> argparse.Namespace:
     parser.add_argument('--nodes', nargs='+', choices=list(EXECUTABLES), default=list(DEFAULT_NODES),
                         help=f"nodes to run, in the order of their last actions (default: {' '.join(DEFAULT_NODES)})")
     parser.add_argument('--executor', choices=EXECUTOR_NAMES, default=EXECUTOR_NAMES[0],
-                        help='rclpy executor: single (SingleThreadedExecutor, default) or multi (MultiThreadedExecutor)')
+                        help='executor: static (StaticSingleThreadedExecutor, default), single (rclpy SingleThreadedExecutor), '
+                        'multi (MultiThreadedExecutor)')
     args = parser.parse_args(argv)
     if len(set(args.nodes)) != len(args.nodes):
         parser.error(f"--nodes: a node is named twice ({' '.join(args.nodes)})")

@@ -1,0 +1,176 @@
+"""A single-threaded executor that builds its wait set once, for several nodes in one process.
+
+rclpy's SingleThreadedExecutor gathers every entity of every node, enters each handle and builds a
+new wait set for each wait, and handles one callback per wait: with the simulator, the
+controller, the scenario player and the recorder in one process (about 100 entities) that took
+2.7 ms per wake-up here, several times a lockstep control period.  This executor, like rclcpp's
+StaticSingleThreadedExecutor, keeps the entities and the wait set until a node adds or removes
+one (rclpy then calls :meth:`wake`), runs every callback one wait made ready, and looks at the
+QoS events every :data:`EVENT_PERIOD_NS` only (59 us per wake-up here with the four nodes).  Callbacks
+run as rclpy runs them (a subscription's message, a service's request and response, a timer
+after ``call_timer``, a client's future); QoS events and coroutine tasks go to rclpy's own loop
+(:meth:`SingleThreadedExecutor.spin_once`) as tasks.
+"""
+from __future__ import annotations
+
+import time
+from contextlib import ExitStack
+from dataclasses import dataclass, field
+from typing import Any
+
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.waitable import NumberOfEntities
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.subscription import Subscription
+from rclpy.utilities import timeout_sec_to_nsec
+
+
+EVENT_PERIOD_NS = 100_000_000
+"""Waitables (the QoS event handlers of every publisher and subscription: incompatible QoS, lost
+messages) join a wait at most this often (ns of wall time): they are rare, and adding the 40 of them
+to every wait cost more than the rest of it; an event waits at most this long."""
+
+
+@dataclass
+class _Plan:
+    """The entities waited on and the wait set, valid until the nodes' entities change."""
+
+    handles: ExitStack
+    wait_set: Any
+    subscriptions: dict[int, Any] = field(default_factory=dict)
+    timers: dict[int, Any] = field(default_factory=dict)
+    services: dict[int, Any] = field(default_factory=dict)
+    clients: dict[int, Any] = field(default_factory=dict)
+    guards: dict[int, Any] = field(default_factory=dict)
+    waitables: list[Any] = field(default_factory=list)
+
+
+class StaticSingleThreadedExecutor(SingleThreadedExecutor):
+    """SingleThreadedExecutor with a wait set kept while the entities stay the same."""
+
+    def __init__(self, *, context: Any = None) -> None:
+        super().__init__(context=context)
+        self._plan: _Plan | None = None
+        self._next_events_ns = 0  # time.monotonic_ns() from which the next wait includes the waitables
+
+    def wake(self) -> None:
+        """A node added or removed an entity: rebuild the wait set before the next wait."""
+        self._plan = None
+        super().wake()
+
+    def add_node(self, node: Any) -> bool:
+        self._plan = None
+        return super().add_node(node)
+
+    def remove_node(self, node: Any) -> None:
+        self._plan = None
+        super().remove_node(node)
+
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        self._release()
+        return super().shutdown(timeout_sec)
+
+    def _release(self) -> None:
+        if self._plan is not None:
+            self._plan.handles.close()
+            self._plan = None
+
+    def _build(self) -> _Plan:
+        self._release()
+        nodes = self.get_nodes()
+
+        def executable(entities: Any) -> list[Any]:
+            return [entity for entity in entities if entity.callback_group.can_execute(entity)]
+
+        entities = {kind: [e for node in nodes for e in executable(getattr(node, kind))]
+                    for kind in ('subscriptions', 'timers', 'services', 'clients', 'guards')}
+        entities['guards'] += [self._guard]
+        handles = ExitStack()
+        for kind in entities.values():
+            for entity in kind:
+                handles.enter_context(entity.handle)
+        waitables = [w for node in nodes for w in executable(node.waitables)]
+        count = NumberOfEntities(len(entities['subscriptions']), len(entities['guards']), len(entities['timers']),
+                                 len(entities['clients']), len(entities['services']))
+        for waitable in waitables:
+            handles.enter_context(waitable)
+            count += waitable.get_num_entities()
+        handles.enter_context(self._context.handle)
+        wait_set = _rclpy.WaitSet(count.num_subscriptions, count.num_guard_conditions, count.num_timers,
+                                  count.num_clients, count.num_services, count.num_events, self._context.handle)
+        plan = _Plan(handles, wait_set, waitables=waitables)
+        for kind, by_pointer in (('subscriptions', plan.subscriptions), ('timers', plan.timers),
+                                 ('services', plan.services), ('clients', plan.clients), ('guards', plan.guards)):
+            for entity in entities[kind]:
+                by_pointer[entity.handle.pointer] = entity
+        return plan
+
+    def spin_once(self, timeout_sec: float | None = None) -> None:
+        """Wait up to ``timeout_sec`` for work, then run every callback that became ready."""
+        if self._tasks:
+            super().spin_once(timeout_sec)
+            return
+        plan = self._plan or self._build()
+        self._plan = plan
+        wait_set = plan.wait_set
+        wait_set.clear_entities()
+        for handle_owner in plan.subscriptions.values():
+            wait_set.add_subscription(handle_owner.handle)
+        for handle_owner in plan.guards.values():
+            wait_set.add_guard_condition(handle_owner.handle)
+        for handle_owner in plan.timers.values():
+            wait_set.add_timer(handle_owner.handle)
+        for handle_owner in plan.clients.values():
+            wait_set.add_client(handle_owner.handle)
+        for handle_owner in plan.services.values():
+            wait_set.add_service(handle_owner.handle)
+        now = time.monotonic_ns()
+        with_events = now >= self._next_events_ns
+        if with_events:
+            self._next_events_ns = now + EVENT_PERIOD_NS
+            for waitable in plan.waitables:
+                waitable.add_to_wait_set(wait_set)
+        wait_set.wait(timeout_sec_to_nsec(timeout_sec))
+        if not self._context.ok():
+            raise ExternalShutdownException()
+        for waitable in plan.waitables if with_events else ():  # rclpy's own loop runs them as tasks
+            if waitable.is_ready(wait_set):
+                self.create_task(waitable.execute, waitable.take_data())
+        for pointer in wait_set.get_ready_entities('guard_condition'):
+            guard = plan.guards[pointer]
+            if guard is self._guard:
+                self._plan = None  # a node was added or removed: rebuild
+            elif guard.callback is not None:
+                guard.callback()
+        for pointer in wait_set.get_ready_entities('timer'):
+            timer = plan.timers[pointer]
+            if timer.handle.is_timer_ready():
+                timer.handle.call_timer()
+                timer.callback()
+        for pointer in wait_set.get_ready_entities('subscription'):
+            self._take_and_call(plan.subscriptions[pointer])
+        for pointer in wait_set.get_ready_entities('client'):
+            client = plan.clients[pointer]
+            header, response = client.handle.take_response(client.srv_type.Response)
+            if header is not None:
+                try:
+                    future = client.get_pending_request(header.request_id.sequence_number)
+                except KeyError:  # the request was cancelled
+                    continue
+                future._set_executor(self)
+                future.set_result(response)
+        for pointer in wait_set.get_ready_entities('service'):
+            service = plan.services[pointer]
+            request, header = service.handle.service_take_request(service.srv_type.Request)
+            if header is not None:
+                service.send_response(service.callback(request, service.srv_type.Response()), header)
+
+    @staticmethod
+    def _take_and_call(subscription: Subscription) -> None:
+        taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
+        if taken is None:
+            return
+        if subscription._callback_type is Subscription.CallbackType.MessageOnly:
+            subscription.callback(taken[0])
+        else:
+            subscription.callback(*taken)
