@@ -18,9 +18,10 @@ import tempfile
 from pathlib import Path
 
 from omnibase_bringup import demo
-from omnibase_bringup.orchestration import EXECUTOR_NAMES, checked_scenario
+from omnibase_bringup.orchestration import EXECUTOR_NAMES, checked_scenario, private_domain
 
-MODES = [(f'one process, {name}', ['--executor', name]) for name in EXECUTOR_NAMES] + [('one process per node', ['--processes'])]
+MODES = [(f'one process, {name}', ['--executor', name]) for name in EXECUTOR_NAMES] + [
+    ('one process per node', ['--processes'])]
 BASELINE = 'one process, single'
 
 
@@ -30,6 +31,7 @@ def main() -> None:
     parser.add_argument('--rounds', type=int, default=3)
     parser.add_argument('--skip', nargs='*', default=['one process, multi'], help='modes left out (multi: 0.1x)')
     args = parser.parse_args()
+    os.environ.setdefault('ROS_DOMAIN_ID', str(private_domain()))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     scenario_file, scenario = checked_scenario(args.scenario)
     modes = [(name, flags) for name, flags in MODES if name not in args.skip]

@@ -1,6 +1,7 @@
 # omnibase on the official ROS 2 Jazzy image (Ubuntu 24.04, Python 3.12, system numpy/scipy).
 #   docker build -f docker/Dockerfile -t omnibase .
 #   docker run --rm -it omnibase ros2 run omnibase_sim simulator
+#   docker run --rm -it omnibase ros2 run omnibase_bringup demo --output /tmp/run   (the main job)
 FROM ros:jazzy
 
 RUN apt-get update && apt-get install -y --no-install-recommends \

@@ -6,7 +6,8 @@ process (``suite``), with ``--processes`` one process each; waits for the scenar
 every node cleanly, analyses the bag, and prints a short summary with the run's speed (sim seconds
 over wall seconds of the scenario).  With ``--real-time`` the nodes run free instead, the
 simulator paced at real time, as with a teleop.  Everything lands in one run folder: the bag, the
-figures, ``metrics.json``, the nodes' parameter file and their logs.  Bad arguments (an unknown
+figures, ``metrics.json``, the nodes' parameter file and their logs.  The nodes run on a ROS domain
+of their own (101-200) unless ``ROS_DOMAIN_ID`` is set.  Bad arguments (an unknown
 scenario, an unreadable scenario file, an output folder that exists or cannot be made) end at
 once, before any node starts, in one line naming them.
 """
@@ -32,7 +33,7 @@ from omnibase_sim.parameters import SIMULATOR_PARAMETERS
 
 from .cli import OneLineParser
 from .orchestration import (CONTROLLER, EXECUTOR_NAMES, PLAYER, SIMULATOR, ClosedLoopRun, checked_scenario,
-                            new_folder, node_parameters)
+                            new_folder, node_parameters, private_domain)
 
 CONTROL_RATE = 200  # Hz: the controller's rate, and the simulator's publish rate in lockstep
 PHYSICS_RATE = next(spec.default for spec in SIMULATOR_PARAMETERS if spec.name == 'physics_rate')
@@ -161,7 +162,8 @@ more function of a :class:`DemoRun` inserted here."""
 
 def summary(run: DemoRun) -> str:
     """The summary the demo prints: a title line, then each of :data:`REPORTS`."""
-    lines = [f'omnibase demo: scenario {run.scenario.name}, {"lockstep" if run.lockstep else "free running"}']
+    lines = [f'omnibase demo: scenario {run.scenario.name}, {"lockstep" if run.lockstep else "free running"}, '
+             f'ROS domain {os.environ["ROS_DOMAIN_ID"]}']
     for report in REPORTS:
         lines += report(run)
     return '\n'.join(lines)
@@ -170,6 +172,9 @@ def summary(run: DemoRun) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``ros2 run omnibase_bringup demo``."""
     args = parse_arguments(sys.argv[1:] if argv is None else argv)
+    # A domain of its own unless told otherwise: another run on this host (a teleop, a second
+    # demo) would otherwise share its /clock and cmd_vel.
+    os.environ.setdefault('ROS_DOMAIN_ID', str(private_domain()))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     try:
         scenario_file, scenario = checked_scenario(args.scenario)

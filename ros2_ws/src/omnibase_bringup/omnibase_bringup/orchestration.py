@@ -9,6 +9,7 @@ ends when the scenario player is done.
 """
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Iterable, Mapping
 from contextlib import ExitStack
@@ -53,6 +54,11 @@ SCENARIO_DONE = ' done at clock time '
 STARTUP_TIMEOUT = 60.0  # s of wall time for the nodes to come up and connect
 _CALL_TIMEOUT = 5.0  # s for one service call
 _CALL_ATTEMPTS = 5
+
+
+def private_domain() -> int:
+    """A ROS domain for a run of its own on this host: 101-200, from the process id (tests use 1-100)."""
+    return 101 + os.getpid() % 100
 
 
 def shipped_scenarios() -> Path:

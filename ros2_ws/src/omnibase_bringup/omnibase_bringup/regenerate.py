@@ -32,7 +32,7 @@ from omnibase_ros.spinning import call_until_answered
 
 from .cli import OneLineParser
 from .orchestration import (CONTROLLER, PLAYER, RECORDER, SIMULATOR, STARTUP_TIMEOUT, ClosedLoopRun,
-                            checked_scenario, node_parameters)
+                            checked_scenario, node_parameters, private_domain)
 
 __all__ = ['main', 'record_scenario']
 
@@ -136,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = OneLineParser(prog='python -m omnibase_bringup.regenerate', description=__doc__.splitlines()[0])
     parser.add_argument('scenarios', nargs='+', type=Path, help='scenario files (.yaml)')
     parser.add_argument('-o', '--output', type=Path, required=True, help='directory of the bag directories')
-    parser.add_argument('--domain-id', type=int, default=101 + os.getpid() % 100,
+    parser.add_argument('--domain-id', type=int, default=private_domain(),
                         help='ROS domain of the recording (default: 101-200, from the process id; the '
                         'test sessions use 1-100)')
     args = parser.parse_args(argv)

@@ -1,0 +1,79 @@
+"""StaticSingleThreadedExecutor runs what rclpy's SingleThreadedExecutor runs: the same script of
+messages, timers, services, clients, guard conditions and entities added while spinning gives the
+same calls with either executor."""
+from __future__ import annotations
+
+import time
+
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
+from std_srvs.srv import SetBool  # noqa: E402
+
+from omnibase_bringup.executor import StaticSingleThreadedExecutor  # noqa: E402
+from omnibase_ros.polling import NeverExecuted  # noqa: E402
+
+
+def _spin_until(executor, predicate, timeout: float = 10.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while not predicate() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    return predicate()
+
+
+def _script(executor_type) -> list:
+    """What the callbacks saw, in order of kind: the same list from either executor."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    calls: list = []
+    talker = rclpy.create_node('talker', context=context)
+    listener = rclpy.create_node('listener', context=context)
+    executor = executor_type(context=context)
+    executor.add_node(talker)
+    executor.add_node(listener)
+    try:
+        publisher = talker.create_publisher(String, 'chatter', 10)
+        listener.create_subscription(String, 'chatter', lambda msg: calls.append(('message', msg.data)), 10)
+        listener.create_subscription(String, 'chatter', lambda msg: calls.append(('never', msg.data)), 10,
+                                     callback_group=NeverExecuted())
+        listener.create_service(SetBool, 'flip', lambda request, response: (
+            setattr(response, 'success', not request.data), response)[1])
+        client = talker.create_client(SetBool, 'flip')
+        guard = talker.create_guard_condition(lambda: calls.append(('guard', None)))
+        ticks: list[int] = []
+        timer = listener.create_timer(0.01, lambda: ticks.append(1))
+
+        assert _spin_until(executor, lambda: publisher.get_subscription_count() == 2)
+        for text in ('a', 'b', 'c'):
+            publisher.publish(String(data=text))
+        assert _spin_until(executor, lambda: len([c for c in calls if c[0] == 'message']) == 3)
+        assert _spin_until(executor, lambda: len(ticks) >= 3)
+        timer.cancel()
+        guard.trigger()
+        assert _spin_until(executor, lambda: ('guard', None) in calls)
+        assert client.wait_for_service(timeout_sec=10.0)
+        future = client.call_async(SetBool.Request(data=True))
+        assert _spin_until(executor, future.done)
+        calls.append(('response', future.result().success))
+        # an entity created while spinning (the recorder subscribes to topics as they appear)
+        talker.create_subscription(String, 'late', lambda msg: calls.append(('late', msg.data)), 10)
+        late = listener.create_publisher(String, 'late', 10)
+        assert _spin_until(executor, lambda: late.get_subscription_count() == 1)
+        late.publish(String(data='d'))
+        assert _spin_until(executor, lambda: ('late', 'd') in calls)
+    finally:
+        executor.shutdown()
+        talker.destroy_node()
+        listener.destroy_node()
+        rclpy.try_shutdown(context=context)
+    return calls
+
+
+def test_the_static_executor_runs_what_rclpys_runs() -> None:
+    expected = [('message', 'a'), ('message', 'b'), ('message', 'c'), ('guard', None), ('response', False),
+                ('late', 'd')]
+    assert _script(SingleThreadedExecutor) == expected
+    assert _script(StaticSingleThreadedExecutor) == expected
