@@ -7,7 +7,9 @@ lockstep, the demo's parameters) once per mode, modes interleaved so that they s
 load: the four nodes in one ``suite`` process with each executor, and one process per node.  The
 figure is the scenario's sim time over the wall time from the simulator's resume to the end of
 the scenario, as the demo prints it; the table gives each mode's median and its ratio to rclpy's
-SingleThreadedExecutor in one process, with the load average of the round.
+SingleThreadedExecutor in one process, with the load average of the round.  First, the cost of one
+wake-up of each single-threaded executor holding the four nodes (simulator paused): a guard
+condition triggered and taken, the median over 2000.
 """
 from __future__ import annotations
 
@@ -15,14 +17,51 @@ import argparse
 import os
 import statistics
 import tempfile
+import time
+from collections.abc import Callable
 from pathlib import Path
 
+from rclpy.executors import Executor, SingleThreadedExecutor
+
 from omnibase_bringup import demo
-from omnibase_bringup.orchestration import EXECUTOR_NAMES, checked_scenario, private_domain
+from omnibase_bringup.executor import StaticSingleThreadedExecutor
+from omnibase_bringup.orchestration import (CONTROLLER, EXECUTOR_NAMES, PLAYER, RECORDER, SIMULATOR, checked_scenario,
+                                            private_domain)
+from omnibase_bringup.suite import NODES
 
 MODES = [(f'one process, {name}', ['--executor', name]) for name in EXECUTOR_NAMES] + [
     ('one process per node', ['--processes'])]
 BASELINE = 'one process, single'
+
+
+def wake_up_cost(executor_type: Callable[..., Executor], wakes: int = 2000) -> float:
+    """Seconds per spin_once of ``executor_type`` with the four nodes in it and one guard condition ready."""
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    with tempfile.TemporaryDirectory(prefix='bringup-wake-') as scratch:
+        overrides = {SIMULATOR: {'start_paused': True, 'lockstep': True}, CONTROLLER: {'lockstep': True},
+                     PLAYER: {'scenario': 'square', 'lockstep': True}, RECORDER: {'output': f'{scratch}/bag'}}
+        nodes = [NODES[name](context=context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
+                 for name, values in overrides.items()]
+        executor = executor_type(context=context)
+        for node in nodes:
+            executor.add_node(node)
+        guard = nodes[0].create_guard_condition(lambda: None)
+        times = []
+        for _ in range(wakes):
+            start = time.perf_counter()
+            guard.trigger()
+            executor.spin_once(timeout_sec=1.0)
+            times.append(time.perf_counter() - start)
+        executor.shutdown()
+        for node in nodes:
+            node.on_shutdown()
+            node.destroy_node()
+    rclpy.try_shutdown(context=context)
+    return statistics.median(times)
 
 
 def main() -> None:
@@ -34,6 +73,9 @@ def main() -> None:
     os.environ.setdefault('ROS_DOMAIN_ID', str(private_domain()))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     scenario_file, scenario = checked_scenario(args.scenario)
+    for name, executor_type in (('static', StaticSingleThreadedExecutor), ('single', SingleThreadedExecutor)):
+        print(f'one wake-up of the {name} executor with the four nodes: {wake_up_cost(executor_type) * 1e6:.0f} us '
+              f'(load average {os.getloadavg()[0]:.1f})', flush=True)
     modes = [(name, flags) for name, flags in MODES if name not in args.skip]
     speeds: dict[str, list[float]] = {name: [] for name, _ in modes}
     with tempfile.TemporaryDirectory(prefix='bringup-speed-') as scratch:

@@ -1,6 +1,7 @@
 """The ``main()`` of omnibase nodes, one or several in one process: spin, stop cleanly, never end on a traceback for bad input."""
 from __future__ import annotations
 
+import functools
 import signal
 import sys
 from collections.abc import Callable, Sequence
@@ -46,12 +47,12 @@ class RunContext(Context):
         super().try_shutdown()
 
 
-def _spin(context: RunContext, nodes: Sequence[Node], executor: Executor) -> None:
+def _spin(context: Context, nodes: Sequence[Node], executor: Executor) -> None:
     """Spin like ``rclpy.spin``, but come back to Python now and then so that signals are seen."""
     for node in nodes:
         executor.add_node(node)
     try:
-        while context.ok() and not context.end_requested:
+        while context.ok() and not (isinstance(context, RunContext) and context.end_requested):
             executor.spin_once(timeout_sec=SIGNAL_CHECK_PERIOD)
     finally:
         for node in nodes:
@@ -70,9 +71,15 @@ def shutdown_trigger(node: Node) -> Callable[[], None]:
     return guard.trigger
 
 
-def run_node(make_node: Callable[..., Node], args: Sequence[str] | None = None) -> int:
-    """Run one node as ``run_nodes`` does: the ``main()`` of each node's executable."""
-    return run_nodes([make_node], args)
+def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -> int:
+    """Create the node (in rclpy's default context), spin it until SIGINT/SIGTERM, run its
+    ``on_shutdown()``, return an exit code: the ``main()`` of each node's executable.
+
+    A node that shuts the context down ends the run at once (its ``on_shutdown()`` is skipped).
+    Signals, a ValueError while the node is built and the exit code are handled as ``run_nodes``
+    describes.
+    """
+    return _run(rclpy.get_default_context(), [make_node], args, SingleThreadedExecutor)
 
 
 def run_nodes(makers: Sequence[Callable[..., Node]], args: Sequence[str] | None = None,
@@ -80,15 +87,21 @@ def run_nodes(makers: Sequence[Callable[..., Node]], args: Sequence[str] | None 
     """Create the nodes, spin them in one executor until SIGINT/SIGTERM or a node ends the run.
 
     Each maker is called with ``context=``, in order (a node class, or a function taking
-    ``**kwargs``).  At the end each node's ``on_shutdown()`` runs, in the same order (its last
-    action: a zero command, a finished bag), then the nodes are destroyed and the context shut
-    down.  rclpy's own signal handlers would shut the context down before that, so SIGINT and
-    SIGTERM raise KeyboardInterrupt here instead; the executor wakes every ``SIGNAL_CHECK_PERIOD``
-    so that Python sees the signal even on idle nodes.  A ValueError while a node is built (an
-    invalid parameter) is logged as one line and gives exit code 2; otherwise the code is the first
+    ``**kwargs``); the context is a :class:`RunContext`, so a node ending the run still lets every
+    node take its last action.  At the end each node's ``on_shutdown()`` runs, in the same order
+    (a zero command, a finished bag), then the nodes are destroyed and the context shut down.
+    rclpy's own signal handlers would shut the context down before that, so SIGINT and SIGTERM
+    raise KeyboardInterrupt here instead; the executor wakes every ``SIGNAL_CHECK_PERIOD`` so that
+    Python sees the signal even on idle nodes.  A ValueError while a node is built (an invalid
+    parameter) is logged as one line and gives exit code 2; otherwise the code is the first
     non-zero ``exit_code`` attribute of the nodes (a failure a node logged itself), else 0.
     """
     context = RunContext()
+    return _run(context, [functools.partial(make, context=context) for make in makers], args, executor)
+
+
+def _run(context: Context, makers: Sequence[Callable[[], Node]], args: Sequence[str] | None,
+         executor: Callable[..., Executor]) -> int:
     rclpy.init(args=list(args) if args is not None else None, context=context,
                signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGINT, _interrupt)
@@ -97,7 +110,7 @@ def run_nodes(makers: Sequence[Callable[..., Node]], args: Sequence[str] | None 
     code = 0
     try:
         for make_node in makers:
-            nodes.append(make_node(context=context))
+            nodes.append(make_node())
         _spin(context, nodes, executor(context=context))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -113,5 +126,8 @@ def run_nodes(makers: Sequence[Callable[..., Node]], args: Sequence[str] | None 
                 on_shutdown()
         for node in reversed(nodes):
             node.destroy_node()
-        context.finish()
+        if isinstance(context, RunContext):
+            context.finish()
+        else:
+            rclpy.try_shutdown()
     return code or next((node.exit_code for node in nodes if getattr(node, 'exit_code', 0)), 0)

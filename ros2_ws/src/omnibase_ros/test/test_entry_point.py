@@ -12,7 +12,7 @@ rclpy = pytest.importorskip('rclpy')
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
-from omnibase_ros.entry_point import run_nodes, shutdown_trigger  # noqa: E402
+from omnibase_ros.entry_point import run_node, run_nodes, shutdown_trigger  # noqa: E402
 
 
 def test_a_trigger_from_another_thread_waits_for_the_executor() -> None:
@@ -85,3 +85,12 @@ def test_an_invalid_node_is_exit_code_two_and_the_others_still_stop(restored_sig
     assert run_nodes([_Recording.node('built'), invalid], ['run_nodes_test']) == 2
     assert _Recording.actions == [('built', True)]
     assert capsys.readouterr().err.strip() == '[ERROR] gain: must be positive'
+
+
+def test_run_node_takes_a_maker_without_arguments(restored_signals) -> None:
+    def make():
+        node = rclpy.create_node('single')  # rclpy's default context, as the executables' main() do
+        node.create_timer(0.05, lambda: rclpy.try_shutdown(context=node.context))
+        return node
+
+    assert run_node(make, ['run_node_test']) == 0
