@@ -40,7 +40,7 @@ def wake_up_cost(executor_type: Callable[..., Executor], wakes: int = 2000) -> f
     from rclpy.parameter import Parameter
 
     context = rclpy.Context()
-    rclpy.init(context=context)
+    rclpy.init(args=['bringup_speed', '--ros-args', '--log-level', 'warn'], context=context)
     with tempfile.TemporaryDirectory(prefix='bringup-wake-') as scratch:
         overrides = {SIMULATOR: {'start_paused': True, 'lockstep': True}, CONTROLLER: {'lockstep': True},
                      PLAYER: {'scenario': 'square', 'lockstep': True}, RECORDER: {'output': f'{scratch}/bag'}}
