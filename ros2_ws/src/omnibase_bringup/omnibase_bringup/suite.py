@@ -36,7 +36,7 @@ NODES: dict[str, Callable[..., Node]] = {SIMULATOR: SimulatorNode, CONTROLLER: C
                                          PLAYER: ScenarioPlayer, RECORDER: Recorder}
 EXECUTORS: dict[str, Callable[..., Executor]] = dict(zip(EXECUTOR_NAMES, (StaticSingleThreadedExecutor, SingleThreadedExecutor,
                                                                            MultiThreadedExecutor)))
-DEFAULT_NODES = (SIMULATOR, CONTROLLER, PLAYER)
+DEFAULT_NODES = (SIMULATOR, CONTROLLER)  # as the launch file; a teleop drives them
 
 
 def parse_arguments(argv: list[str]) -> argparse.Namespace:
