@@ -2,9 +2,10 @@
 
 Executables (``ros2 run omnibase_bag ...``)
     ``recorder`` (:mod:`.recorder_node`), ``replay`` (:mod:`.replay`), ``analyze`` (:mod:`.analyze`),
-    ``repair`` (:mod:`.repair`), ``live_view`` (:mod:`.live_view`, a Foxglove WebSocket server);
-    ``python -m omnibase_bag.regenerate`` (:mod:`.regenerate`) records scripted closed loops (the
-    CI bags of ``tests/data``); ``python -m omnibase_bag.live_layout FILE`` writes the Foxglove layout.
+    ``repair`` (:mod:`.repair`), ``live_view`` (:mod:`.live_view`, a Foxglove WebSocket server),
+    ``identify`` (:mod:`.identify_cli`); ``python -m omnibase_bag.live_layout FILE`` writes the
+    Foxglove layout.  The CI bags of ``tests/data`` are recorded by
+    ``python -m omnibase_bringup.regenerate``.
 
 ROS-free modules
     :mod:`.definitions` (schema text as rosbag2 builds it), :mod:`.qos` (offered QoS profiles),
