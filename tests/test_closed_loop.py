@@ -258,7 +258,8 @@ def test_regulation_to_rest_lyapunov_function_does_not_grow(closed_loop, record_
         node.destroy_client(client)
 
     unsaturated = {'max_wheel_torque': '.inf'}
-    run = closed_loop(2.5, controller={**unsaturated, 'cmd_vel_type': 'twist'}, simulator=unsaturated,
+    run = closed_loop(2.5, controller={**unsaturated, 'cmd_vel_type': 'twist'},
+                      simulator={'max_wheel_torque': 1000.0},  # the simulator's largest limit (finite)
                       during=push_the_base)
     v = np.array([m.lyapunov for _, m in sorted(run.states.items())])
     first = int(np.argmax(v > 1e-3))  # the first state after the push

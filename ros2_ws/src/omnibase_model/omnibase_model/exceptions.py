@@ -7,7 +7,7 @@ can catch the whole family with one clause (the pattern of python-control's
 
 from __future__ import annotations
 
-__all__ = ['InputError', 'OmnibaseError', 'ParameterError']
+__all__ = ['InputError', 'OmnibaseError', 'ParameterError', 'StepRefusedError']
 
 
 class OmnibaseError(ValueError):
@@ -29,3 +29,13 @@ class InputError(OmnibaseError):
     def __init__(self, argument: str, reason: str) -> None:
         self.argument = argument
         super().__init__(f'argument {argument!r}: {reason}')
+
+
+class StepRefusedError(OmnibaseError):
+    """A step would have left the state non-finite or beyond its bound; the state is the one before it."""
+
+    def __init__(self, time_ns: int, u: object) -> None:
+        self.time_ns = time_ns
+        self.u = u
+        super().__init__(f'step to t = {time_ns / 1e9:.6f} s under u = {u!r} refused: the state would be '
+                         'non-finite or overflow; the last good state is kept')

@@ -8,18 +8,24 @@ validate a state or an input once, when it arrives, with :func:`validate_state` 
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import InputError
 
-__all__ = ['as_array', 'as_vector', 'validate_input', 'validate_state']
+__all__ = ['STATE_BOUND', 'as_array', 'as_vector', 'validate_input', 'validate_state', 'within_bound']
 
 STATE_SIZE = 9
 """Integrator state: x, y, phi, p1, p2, p3, theta1, theta2, theta3."""
 
 INPUT_SIZE = 6
 """Input u = [F_ex, F_ey, tau_e, tau1, tau2, tau3]."""
+
+STATE_BOUND = 1e50
+"""Largest sum of magnitudes a kept state may have: far beyond anything physical, and far enough
+below the float range that nothing computed from such a state (squares of rates, H) overflows."""
 
 
 def as_array(value: ArrayLike, name: str, shape: tuple[int | None, ...]) -> NDArray[np.float64]:
@@ -57,3 +63,12 @@ def validate_state(state: ArrayLike, name: str = 'state') -> list[float]:
 def validate_input(u: ArrayLike, name: str = 'u') -> list[float]:
     """Check an input ``u = [F_ex, F_ey, tau_e, tau1, tau2, tau3]`` and return it as a list."""
     return as_vector(u, name, INPUT_SIZE).tolist()
+
+
+def within_bound(values: Iterable[float], start: float = 0.0) -> bool:
+    """Whether ``start`` plus the magnitudes of ``values`` stays below :data:`STATE_BOUND`.
+
+    False for any NaN or Inf (every comparison with NaN is false).  Plain floats, no numpy: a
+    simulator calls it on each state its integrator produced.
+    """
+    return sum(map(abs, values), start) < STATE_BOUND

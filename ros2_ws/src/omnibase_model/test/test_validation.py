@@ -104,3 +104,14 @@ def test_integrator_arguments() -> None:
         batch.set_states(np.full((4, 9), math.nan))
     with pytest.raises(ParameterError, match='threads'):
         BatchMidpointIntegrator(BaseParameters(), 0.01, np.zeros((4, 9)), threads=0)
+
+
+def test_within_bound_agrees_with_numpy_on_every_value_class() -> None:
+    from omnibase_model.validation import STATE_BOUND, within_bound
+    rng = np.random.default_rng(15)
+    classes = [math.nan, math.inf, -math.inf, 1e308, -3.4e38, 1e19, 5e-324, -0.0, 0.3, STATE_BOUND / 2]
+    for _ in range(2000):
+        state = rng.choice(classes, size=9, p=[0.02] * 6 + [0.1, 0.1, 0.58, 0.1]).tolist()
+        reference = bool(np.all(np.isfinite(state)) and np.sum(np.abs(state)) < STATE_BOUND)
+        assert within_bound(state) == reference, state
+    assert not within_bound([0.0] * 9, math.nan) and not within_bound([1e49] * 9, 1e50)

@@ -5,12 +5,12 @@
 /**/simulator:
   ros__parameters:
     # --- physical parameters (omnibase_model.BaseParameters), SI units, read-only
-    wheel_radius: 0.04        # r, wheel radius (m), > 0
-    base_radius: 0.13         # L, distance from the centre of mass to each wheel (m), > 0
-    base_mass: 11.0           # m_b, chassis mass (kg), > 0
-    base_inertia: 0.18        # I_b, chassis yaw inertia (kg m^2), > 0
-    wheel_inertia: 0.0003     # J_r, spin inertia of each wheel (kg m^2), > 0
-    wheel_friction: 0.0       # b, viscous axle friction (N m s/rad), >= 0; the wheel feels -b Omega_r
+    wheel_radius: 0.04        # r, wheel radius (m), 0.001-1
+    base_radius: 0.13         # L, distance from the centre of mass to each wheel (m), 0.001-10
+    base_mass: 11.0           # m_b, chassis mass (kg), 0.001-10000
+    base_inertia: 0.18        # I_b, chassis yaw inertia (kg m^2), 1e-6-10000
+    wheel_inertia: 0.0003     # J_r, spin inertia of each wheel (kg m^2), 1e-9-100
+    wheel_friction: 0.0       # b, viscous axle friction (N m s/rad), 0-100; the wheel feels -b Omega_r
 
     # --- start state, read-only (the reset service moves the base later)
     initial_x: 0.0            # m, odom frame
@@ -21,7 +21,10 @@
     physics_rate: 1000        # integer Hz, read-only: dt = 1 / physics_rate of sim time, always
     publish_rate: 100         # integer Hz of sim time for odom, joint_states, energy, rolling_forces, /tf;
                               # must divide physics_rate; in lockstep it is the control period
-    real_time_factor: 1.0     # sim seconds per wall second; 0 = as fast as possible; late steps are
+    clock_period_steps: 1     # /clock every this many physics steps and with every state message;
+                              # 1 = every step; physics_rate / publish_rate = once per state message
+                              # (every node on sim time wakes for each /clock)
+    real_time_factor: 1.0     # sim seconds per wall second, 0 or 0.001-1000; 0 = as fast as possible; late steps are
                               # caught up in whole steps and counted, never by stretching dt
     steps_per_wakeup: 10      # 1-100 physics steps per wake-up of the paced physics thread (torque
                               # commands are taken once per wake-up): fewer wake-ups cost less CPU;
@@ -39,7 +42,13 @@
 
     # --- inputs
     command_timeout: 0.1      # sim s a torque command is held; older, the wheels get zero torque (one warning)
-    max_wheel_torque: 2.0     # N m, > 0; larger commands are clipped (and reported)
+    max_wheel_torque: 2.0     # N m, > 0, <= 1000; larger commands are clipped (and reported)
+    # physical bounds of the other inputs: beyond them a message is dropped, a reset refused (logged)
+    max_disturbance_force: 1000.0   # N, |F| of a disturbance wrench
+    max_disturbance_torque: 100.0   # N m, |tau| of a disturbance wrench
+    max_reset_position: 1000000.0   # m, |x| and |y| of a reset (|yaw| <= pi)
+    max_reset_speed: 100.0          # m/s, |(v_x, v_y, v_z)| of a reset
+    max_reset_yaw_rate: 100.0       # rad/s, |(omega_x, omega_y, omega_z)| of a reset
     disturbance_duration: 0.1 # sim s each WrenchStamped on `disturbance` acts for, from the next step
                               # (lockstep: the next control period); force.x, force.y, torque.z in
                               # the fixed frame (frame_id odom or empty); a new one replaces the last

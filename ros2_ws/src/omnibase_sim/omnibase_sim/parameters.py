@@ -1,19 +1,25 @@
 """The simulator's parameters, declared once from this table (``config/simulator.yaml`` lists them).
 
 Physical parameters, the initial pose, ``physics_rate`` (it fixes the discrete model) and the
-modes are read-only after start; the publishing rate, the real-time factor, the limits, the
-timeouts and the covariances may change at run time.
+modes are read-only after start; the publishing rates, the real-time factor, the limits, the
+timeouts and the covariances may change at run time.  Every number has a finite range: the
+physical ones within what the model integrates without overflow, the input bounds (``max_*``)
+within what a base can meet.
 """
 from __future__ import annotations
-
-import math
 
 from omnibase_model import BaseParameters
 from omnibase_ros.parameters import ParameterSpec
 
-__all__ = ['PHYSICAL_PARAMETERS', 'SIMULATOR_PARAMETERS', 'rate_conflict']
+from .commands import MAX_YAW
+
+__all__ = ['MIN_REAL_TIME_FACTOR', 'PHYSICAL_PARAMETERS', 'SIMULATOR_PARAMETERS',
+           'rate_conflict']
 
 _MODEL = BaseParameters()
+
+MIN_REAL_TIME_FACTOR = 1e-3
+"""Smallest paced real-time factor: one physics step of 1 ms then lasts a wall second."""
 
 
 def _six_values(values: list[float]) -> str | None:
@@ -31,17 +37,28 @@ def rate_conflict(physics_rate: int, publish_rate: int) -> str | None:
     return None
 
 
-def _positive(name: str, default: float, description: str, maximum: float) -> ParameterSpec:
+def _real_time_factor(factor: float) -> str | None:
+    if 0.0 < factor < MIN_REAL_TIME_FACTOR:
+        return f'{factor} is neither 0 (unpaced) nor >= {MIN_REAL_TIME_FACTOR}'
+    return None
+
+
+def _physical(name: str, default: float, description: str, minimum: float, maximum: float) -> ParameterSpec:
+    return ParameterSpec(name, float, default, description, minimum=minimum, maximum=maximum, read_only=True)
+
+
+def _bound(name: str, default: float, description: str, maximum: float) -> ParameterSpec:
     return ParameterSpec(name, float, default, description, minimum=0.0, exclusive_minimum=True,
-                         maximum=maximum, read_only=True)
+                         maximum=maximum)
 
 
 PHYSICAL_PARAMETERS: tuple[ParameterSpec, ...] = (
-    _positive('wheel_radius', _MODEL.wheel_radius, 'r, wheel radius (m)', 1.0),
-    _positive('base_radius', _MODEL.base_radius, 'L, distance from the centre of mass to each wheel (m)', 10.0),
-    _positive('base_mass', _MODEL.base_mass, 'm_b, chassis mass (kg)', 1e4),
-    _positive('base_inertia', _MODEL.base_inertia, 'I_b, chassis yaw inertia (kg m^2)', 1e4),
-    _positive('wheel_inertia', _MODEL.wheel_inertia, 'J_r, spin inertia of each wheel (kg m^2)', 100.0),
+    _physical('wheel_radius', _MODEL.wheel_radius, 'r, wheel radius (m)', 1e-3, 1.0),
+    _physical('base_radius', _MODEL.base_radius, 'L, distance from the centre of mass to each wheel (m)',
+              1e-3, 10.0),
+    _physical('base_mass', _MODEL.base_mass, 'm_b, chassis mass (kg)', 1e-3, 1e4),
+    _physical('base_inertia', _MODEL.base_inertia, 'I_b, chassis yaw inertia (kg m^2)', 1e-6, 1e4),
+    _physical('wheel_inertia', _MODEL.wheel_inertia, 'J_r, spin inertia of each wheel (kg m^2)', 1e-9, 100.0),
     ParameterSpec('wheel_friction', float, _MODEL.wheel_friction,
                   'b, viscous friction of each wheel axle (N m s/rad); the wheel feels -b Omega_r',
                   minimum=0.0, maximum=100.0, read_only=True),
@@ -53,7 +70,7 @@ SIMULATOR_PARAMETERS: tuple[ParameterSpec, ...] = PHYSICAL_PARAMETERS + (
                   read_only=True),
     ParameterSpec('initial_y', float, 0.0, 'start position y in odom (m)', minimum=-1e6, maximum=1e6,
                   read_only=True),
-    ParameterSpec('initial_yaw', float, 0.0, 'start yaw in odom (rad)', minimum=-math.pi, maximum=math.pi,
+    ParameterSpec('initial_yaw', float, 0.0, 'start yaw in odom (rad)', minimum=-MAX_YAW, maximum=MAX_YAW,
                   read_only=True),
     ParameterSpec('physics_rate', int, 1000, 'integration rate (Hz): dt = 1 / physics_rate of sim time',
                   minimum=1, maximum=100_000, read_only=True),
@@ -61,8 +78,14 @@ SIMULATOR_PARAMETERS: tuple[ParameterSpec, ...] = PHYSICAL_PARAMETERS + (
                   'rate of odom, joint_states, energy, rolling_forces, /tf (Hz of sim time); '
                   'must divide physics_rate; one control period in lockstep',
                   minimum=1, maximum=100_000),
+    ParameterSpec('clock_period_steps', int, 1,
+                  '/clock goes out every clock_period_steps physics steps and with every state message; 1: every '
+                  'step; physics_rate / publish_rate: once per state message (lockstep: once per control period), '
+                  'which spares every node on sim time most /clock wake-ups',
+                  minimum=1, maximum=100_000),
     ParameterSpec('real_time_factor', float, 1.0,
-                  'sim seconds per wall second; 0 runs as fast as possible', minimum=0.0, maximum=1000.0),
+                  f'sim seconds per wall second, 0 or >= {MIN_REAL_TIME_FACTOR}; 0 runs as fast as possible',
+                  minimum=0.0, maximum=1000.0, check=_real_time_factor),
     ParameterSpec('steps_per_wakeup', int, 10,
                   'physics steps run per wake-up of the paced physics thread, which takes torque commands once '
                   'per wake-up; fewer wake-ups cost less CPU, and sim time leads the wall clock by up to '
@@ -84,9 +107,15 @@ SIMULATOR_PARAMETERS: tuple[ParameterSpec, ...] = PHYSICAL_PARAMETERS + (
     ParameterSpec('command_timeout', float, 0.1,
                   'sim time (s) a torque command is held; older commands fall back to zero torque',
                   minimum=0.0, exclusive_minimum=True, maximum=3600.0),
-    ParameterSpec('max_wheel_torque', float, 2.0,
-                  'wheel motor torque limit (N m); larger commands are clipped (inf: no limit)',
-                  minimum=0.0, exclusive_minimum=True, maximum=math.inf),
+    _bound('max_wheel_torque', 2.0, 'wheel motor torque limit (N m); larger commands are clipped', 1000.0),
+    _bound('max_disturbance_force', 1000.0,
+           'largest |F| (N) of a disturbance wrench (force.x, y, z); larger ones are dropped with a warning', 1e6),
+    _bound('max_disturbance_torque', 100.0,
+           'largest |tau| (N m) of a disturbance wrench (torque.x, y, z); larger ones are dropped with a warning',
+           1e5),
+    _bound('max_reset_position', 1e6, 'largest |x| and |y| (m) a reset may set; |yaw| <= pi', 1e6),
+    _bound('max_reset_speed', 100.0, 'largest |(v_x, v_y, v_z)| (m/s) a reset may set', 1e4),
+    _bound('max_reset_yaw_rate', 100.0, 'largest |(omega_x, omega_y, omega_z)| (rad/s) a reset may set', 1e4),
     ParameterSpec('disturbance_duration', float, 0.1,
                   'sim time (s) each wrench received on disturbance is applied for',
                   minimum=0.0, exclusive_minimum=True, maximum=3600.0),
@@ -104,3 +133,4 @@ SIMULATOR_PARAMETERS: tuple[ParameterSpec, ...] = PHYSICAL_PARAMETERS + (
                   'wall time (s) between diagnostics (log line and /diagnostics): late steps, real-time factor',
                   minimum=0.1, maximum=3600.0, read_only=True),
 )
+

@@ -6,6 +6,11 @@ Sim time is integer nanoseconds, ``t = steps * 1e9 // physics_rate``: every step
 until :meth:`Simulation.latch` applies them at the current step, so that the caller decides at
 which step an input takes effect (every step when running free, at control-period boundaries in
 lockstep).
+
+The inputs are bounded where they arrive (the node's limits), so no step should leave the state
+non-finite or huge; should one do so anyway, :meth:`Simulation.step` keeps the state it had,
+drops the inputs and raises :class:`~omnibase_model.exceptions.StepRefusedError`: sim time goes
+on, and the state can never be poisoned.
 """
 from __future__ import annotations
 
@@ -16,7 +21,8 @@ from typing import NamedTuple
 import numpy as np
 from omnibase_model import (BaseParameters, MidpointIntegrator, Observation, Observer, chassis_to_world,
                             hamiltonian, mass_matrix, validate_state)
-from omnibase_model.validation import as_vector
+from omnibase_model.exceptions import StepRefusedError
+from omnibase_model.validation import as_vector, within_bound
 
 from .commands import clip_torque
 
@@ -140,7 +146,15 @@ class Simulation:
             self._pending_wrench = None
 
     def step(self) -> bool:
-        """Advance one dt; return True when the held torque expired at this step (it is now zero)."""
+        """Advance one dt; return True when the held torque expired at this step (it is now zero).
+
+        Raises
+        ------
+        StepRefusedError
+            When the step would leave the state non-finite or beyond
+            :data:`~omnibase_model.validation.STATE_BOUND`: the time advanced, the state is the one
+            before the step, and the held and pending inputs are dropped (zero).
+        """
         now = self.time_ns
         expired = self._torque_since_ns is not None and now - self._torque_since_ns > self._timeout_ns
         if expired:
@@ -149,12 +163,24 @@ class Simulation:
         if self._wrench_until_ns is not None and now >= self._wrench_until_ns:
             self._set_input(_ZERO, self._u[3:])
             self._wrench_until_ns = None
+        before = self.state[:]
         supplied, dissipated = self._integrator.step(self.state, self._u)
-        self.supplied_energy += supplied
-        self.dissipated_energy += dissipated
         self.steps += 1
         self.steps_since_reset += 1
+        if not within_bound(self.state, abs(supplied) + abs(dissipated)):
+            self._refuse(before)
+        self.supplied_energy += supplied
+        self.dissipated_energy += dissipated
         return expired
+
+    def _refuse(self, before: list[float]) -> None:
+        """Put back the state ``before`` the step, drop every input, raise StepRefusedError."""
+        u = self._u
+        self.state = before
+        self._set_input(_ZERO, _ZERO)
+        self._pending_torque = self._pending_wrench = None
+        self._torque_since_ns = self._wrench_until_ns = None
+        raise StepRefusedError(self.time_ns, u)
 
     def snapshot(self) -> Snapshot:
         """The published quantities (scalar fast path of the model's port-Hamiltonian functions)."""

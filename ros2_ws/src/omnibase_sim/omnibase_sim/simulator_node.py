@@ -2,8 +2,9 @@
 
 A physics thread integrates the port-Hamiltonian model (16)-(21) with the model's midpoint
 integrator at ``physics_rate``, paces it against the monotonic clock at ``real_time_factor`` and
-publishes ``/clock`` every step and the state topics every ``physics_rate / publish_rate``
-steps, as CDR bytes packed by :mod:`omnibase_sim.messages`.  Services, parameter changes and the
+publishes the state topics every ``physics_rate / publish_rate`` steps and ``/clock`` every
+``clock_period_steps`` steps and with each state, as CDR bytes packed by
+:mod:`omnibase_sim.messages`.  Services, parameter changes and the
 disturbance subscription run in the executor of the main thread and share one lock (a condition
 variable) with the physics thread.  Torque commands are taken by the physics thread itself once
 per wake-up (``steps_per_wakeup``) when running free (no executor wake-up, no contention for the
@@ -15,6 +16,12 @@ lockstep at the next control-period boundary, so that the trajectory depends onl
 commands, not on when they arrive.  A wrench on ``disturbance`` (force and torque in the fixed
 frame ``odom``, header.frame_id ``odom`` or empty) acts for ``disturbance_duration`` s of sim
 time from then on, and replaces the previous one.
+
+Hostile input is refused at the boundary: non-finite values, wrong shapes, and finite values
+beyond the ``max_*`` parameters (one throttled warning naming the field; a service answers
+success = false with the reason).  Should a step still produce a non-finite or huge state, the
+simulation keeps its last good state and drops the inputs (one throttled error); the physics
+thread goes on.
 """
 from __future__ import annotations
 
@@ -28,6 +35,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from omnibase_model import BaseParameters, InputError
+from omnibase_model.exceptions import StepRefusedError
 from omnibase_msgs.msg import EnergyState, RollingForces, WheelTorqueCommand
 from omnibase_msgs.srv import ResetState, StepSimulation
 from omnibase_ros.conversions import time_to_ns
@@ -43,7 +51,7 @@ from rosgraph_msgs.msg import Clock as ClockMessage
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from .commands import validate_torque, validate_wrench
+from .commands import InputBounds, validate_reset, validate_torque, validate_wrench
 from .diagnostics import RateWindow
 from .messages import StateMessages, clock_bytes
 from .pacing import Pacer
@@ -58,8 +66,9 @@ except ImportError:  # pragma: no cover - depends on the install
 
 __all__ = ['MAX_STEPS_PER_CALL', 'SimulatorNode', 'main']
 
-MAX_STEPS_PER_CALL = 1_000_000
-"""Largest ``step`` request: the call runs in the executor, which answers nothing else meanwhile."""
+MAX_STEPS_PER_CALL = 100_000
+"""Largest ``step`` request (about a second of work): the call runs in the executor, which answers
+nothing else meanwhile."""
 
 _NAP_S = 0.01  # pacing sleeps up to this are uninterruptible time.sleep (cheaper than Event.wait)
 _THROTTLE_S = 2.0
@@ -77,6 +86,8 @@ class SimulatorNode(Node):
         self.add_on_set_parameters_callback(self._check_publish_rate)
         self._physics_rate = p['physics_rate']
         self._period_steps = p['physics_rate'] // p['publish_rate']
+        self._clock_period_steps = p['clock_period_steps']
+        self._bounds = InputBounds(**{name: p[name] for name in InputBounds._fields})
         self._lockstep = p['lockstep']
         self._lockstep_timeout = p['lockstep_timeout']
         self._disturbance_duration = p['disturbance_duration']
@@ -229,11 +240,18 @@ class SimulatorNode(Node):
             self._take_commands()
         if latch:
             sim.latch()
-        if sim.step():
+        try:
+            expired = sim.step()
+        except StepRefusedError as error:
+            self.get_logger().error(f'physics: {error}; inputs dropped', throttle_duration_sec=_THROTTLE_S)
+            expired = False
+        if expired:
             self.get_logger().warning(
                 f'no wheel_torque_cmd for more than command_timeout = {sim.command_timeout} s: zero torque')
-        self._clock_pub.publish(clock_bytes(sim.time_ns))
-        if sim.steps % self._period_steps == 0:
+        state_due = sim.steps % self._period_steps == 0
+        if state_due or sim.steps % self._clock_period_steps == 0:
+            self._clock_pub.publish(clock_bytes(sim.time_ns))
+        if state_due:
             self._publish_state()
 
     def _publish_initial_state(self) -> None:
@@ -284,7 +302,7 @@ class SimulatorNode(Node):
                 f"'{self._odom_frame}'", throttle_duration_sec=_THROTTLE_S)
             return
         try:
-            wrench = validate_wrench(msg.wrench)
+            wrench = validate_wrench(msg.wrench, self._bounds)
         except InputError as error:
             self.get_logger().warning(f'dropped disturbance: {error}', throttle_duration_sec=_THROTTLE_S)
             return
@@ -294,14 +312,14 @@ class SimulatorNode(Node):
     # --- services -------------------------------------------------------------------------------
 
     def _on_reset(self, request: ResetState.Request, response: ResetState.Response) -> ResetState.Response:
-        twist = request.twist
         try:
-            with self._lock:
-                self._sim.reset((request.x, request.y, request.yaw),
-                                (twist.linear.x, twist.linear.y, twist.angular.z))
+            pose, twist = validate_reset((request.x, request.y, request.yaw), request.twist, self._bounds)
         except InputError as error:
+            self.get_logger().warning(f'refused reset: {error}', throttle_duration_sec=_THROTTLE_S)
             response.success, response.message = False, f'refused: {error}'
             return response
+        with self._lock:
+            self._sim.reset(pose, twist)
         response.success = True
         response.message = f'reset to x={request.x}, y={request.y}, yaw={request.yaw}'
         return response
@@ -365,6 +383,8 @@ class SimulatorNode(Node):
                 self._sim.torque_limit = changes['max_wheel_torque']
             self._lockstep_timeout = changes.get('lockstep_timeout', self._lockstep_timeout)
             self._disturbance_duration = changes.get('disturbance_duration', self._disturbance_duration)
+            self._clock_period_steps = changes.get('clock_period_steps', self._clock_period_steps)
+            self._bounds = self._bounds._replace(**{k: v for k, v in changes.items() if k in InputBounds._fields})
             if {'pose_covariance_diagonal', 'twist_covariance_diagonal'} & set(changes):
                 self._messages.set_covariances(self.get_parameter('pose_covariance_diagonal').value,
                                                self.get_parameter('twist_covariance_diagonal').value)

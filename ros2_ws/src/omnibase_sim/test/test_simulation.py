@@ -8,6 +8,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from omnibase_model import BaseParameters, MidpointIntegrator, world_to_wheel_rates
+from omnibase_model.exceptions import StepRefusedError
 from omnibase_sim.simulation import Simulation
 
 FRICTION = BaseParameters(wheel_friction=0.003)
@@ -150,3 +151,27 @@ def test_reset_refuses_non_finite_values_and_keeps_the_state() -> None:
     with pytest.raises(ValueError, match='pose'):
         sim.reset((math.nan, 0.0, 0.0))
     assert sim.state[:3] == [1.0, 2.0, 0.0]
+
+
+@pytest.mark.parametrize('poison', ['nan', 'overflow'])
+def test_a_step_that_would_poison_the_state_is_refused_and_the_last_good_state_kept(poison) -> None:
+    # Inputs are bounded at the node's boundary; here one slips past it straight into the
+    # simulation (as a bug upstream could), and the step must not take the state with it.
+    sim = Simulation(BaseParameters(), 1000, twist=(0.2, 0.0, 0.1))
+    sim.command([0.1, 0.2, 0.3])
+    sim.latch()
+    sim.step()
+    good, energies, steps = list(sim.state), (sim.supplied_energy, sim.dissipated_energy), sim.steps
+    sim.push([math.nan if poison == 'nan' else 1e308, 0.0, 0.0], 1.0)
+    sim.latch()
+    with pytest.raises(StepRefusedError, match='refused'):
+        sim.step()
+    assert sim.state == good and (sim.supplied_energy, sim.dissipated_energy) == energies
+    assert sim.steps == steps + 1  # sim time goes on
+    snap = sim.snapshot()
+    assert snap.torque == [0.0, 0.0, 0.0] and snap.wrench == [0.0, 0.0, 0.0]  # the inputs are dropped
+    assert all(math.isfinite(v) for v in [*snap.observed.twist, snap.observed.hamiltonian, snap.balance_residual])
+    sim.step()  # and the next step runs from the good state: free motion, as offline
+    offline = MidpointIntegrator(BaseParameters(), 1e-3)
+    offline.step(good, [0.0] * 6)
+    assert sim.state == good

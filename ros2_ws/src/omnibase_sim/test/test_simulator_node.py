@@ -137,6 +137,20 @@ def test_clock_advances_by_dt_per_step(simulator, rate: int) -> None:
     assert [time_to_ns(m.clock) for m in client.clock.messages if time_to_ns(m.clock) > 0] == expected
 
 
+def test_clock_period_steps_thins_the_clock_but_every_state_has_its_clock(simulator) -> None:
+    process, client = simulator(start_paused=True, physics_rate=1000, publish_rate=100, clock_period_steps=4)
+    client.wait_for_services()
+    client.step(25)
+    client.message_at(client.clock, 24 * MS)
+    thinned = [k * MS for k in range(1, 26) if k % 4 == 0 or k % 10 == 0]  # every 4th step and each state
+    assert [time_to_ns(m.clock) for m in client.clock.messages if time_to_ns(m.clock) > 0] == thinned
+    assert client.set_parameters(clock_period_steps=1)[0].successful
+    client.step(5)
+    client.message_at(client.clock, 30 * MS)
+    assert [time_to_ns(m.clock) for m in client.clock.messages if time_to_ns(m.clock) > 25 * MS] == \
+        [k * MS for k in range(26, 31)]
+
+
 def test_pause_stops_time_resume_restarts_it_and_step_is_refused_while_running(simulator) -> None:
     process, client = simulator(real_time_factor=1.0)
     client.wait_for_services()
@@ -175,6 +189,33 @@ def test_reset_puts_the_base_at_the_pose_with_the_twist(simulator) -> None:
     assert abs(energy.balance_residual) < 1e-12
     nan = client.call('reset', x=math.nan, y=0.0, yaw=0.0, twist=Twist())
     assert not nan.success and 'pose' in nan.message
+
+
+def test_absurd_resets_and_step_counts_are_refused_with_a_reason_and_change_nothing(simulator) -> None:
+    from geometry_msgs.msg import Twist
+    process, client = simulator(start_paused=True, max_reset_speed=5.0, **PHYSICAL)
+    client.wait_for_services()
+    client.step(10)
+    fast = Twist()
+    fast.linear.x = 1e308
+    spin = Twist()
+    spin.angular.z = -1e19
+    refusals = [
+        (dict(x=1e308, y=0.0, yaw=0.0, twist=Twist()), 'max_reset_position'),
+        (dict(x=0.0, y=-3.4e38, yaw=0.0, twist=Twist()), 'max_reset_position'),
+        (dict(x=0.0, y=0.0, yaw=1e19, twist=Twist()), 'pose.yaw'),
+        (dict(x=0.0, y=0.0, yaw=0.0, twist=fast), 'max_reset_speed'),
+        (dict(x=0.0, y=0.0, yaw=0.0, twist=spin), 'max_reset_yaw_rate'),
+    ]
+    for fields, words in refusals:
+        response = client.call('reset', **fields)
+        assert not response.success and words in response.message, (fields, response.message)
+    for steps in (2**32 - 1, 100_001):
+        response = client.call('step', steps=steps)
+        assert not response.success and 'at most 100000' in response.message, response.message
+    assert client.step(1).step_count == 11  # nothing was reset, nothing stepped
+    assert _wait_for_log(process, 'refused reset', client.node)
+    assert process.running()
 
 
 # --- torque commands: timeout, clipping, rejection ------------------------------------------
@@ -280,20 +321,45 @@ def test_disturbance_pushes_the_base_in_the_fixed_frame(simulator) -> None:
     assert _wait_for_log(process, "frame_id 'base_link' is not the fixed frame", client.node)
 
 
+def test_a_huge_finite_disturbance_is_dropped_and_the_physics_thread_goes_on(simulator) -> None:
+    # Issue 15: a 1e308 N push passed validation, overflowed the state and the node exited 1.
+    from geometry_msgs.msg import WrenchStamped
+    process, client = simulator(start_paused=True, publish_rate=1000, disturbance_duration=0.05)
+    client.wait_for_services()
+    assert client.spin_until(lambda: client.disturbance_pub.get_subscription_count() > 0)
+    for fx, tz in ((1e308, 0.0), (0.0, 3.4e38), (1e19, 0.0)):
+        huge = WrenchStamped()
+        huge.wrench.force.x, huge.wrench.torque.z = fx, tz
+        client.disturbance_pub.publish(huge)
+    push = WrenchStamped()  # after the huge ones on the same topic: their marker
+    push.wrench.force.y = 2.0
+    client.disturbance_pub.publish(push)
+    _step_until(client, lambda msg: any(msg.velocity), 1000, limit=1000)
+    steps = client.step(100).step_count
+    speed = 2.0 * 0.05 / BaseParameters().mass_matrix_diagonal[0]  # only the valid push acted
+    assert_allclose(_odom_vector(client.message_at(client.odom, steps * MS))[3:], [0.0, speed, 0.0], atol=1e-12)
+    assert all(math.isfinite(v) for msg in client.odom.messages for v in _odom_vector(msg))
+    assert _wait_for_log(process, 'max_disturbance_force', client.node)  # the first; then throttled
+    assert process.running() and 'Traceback' not in process.output()
+
+
 # --- parameters ------------------------------------------------------------------------------------
 
 def test_invalid_parameter_changes_are_refused_and_the_node_keeps_running(simulator) -> None:
     process, client = simulator()
     client.wait_for_services()
-    refusals = {
-        'publish_rate': (300, 'must divide'),
-        'real_time_factor': (-1.0, 'out of range'),
-        'steps_per_wakeup': (0, 'out of range'),
-        'max_wheel_torque': (math.nan, 'out of range'),
-        'wheel_radius': (0.05, 'read-only'),
-        'pose_covariance_diagonal': ([0.1, 0.1], '6 values'),
-    }
-    for name, (value, words) in refusals.items():
+    refusals = [
+        ('publish_rate', 300, 'must divide'),
+        ('real_time_factor', -1.0, 'out of range'),
+        ('steps_per_wakeup', 0, 'out of range'),
+        ('max_wheel_torque', math.inf, 'out of range'),
+        ('max_disturbance_force', 1e308, 'out of range'),
+        ('real_time_factor', 5e-324, 'neither 0'),
+        ('clock_period_steps', 0, 'out of range'),
+        ('wheel_radius', 0.05, 'read-only'),
+        ('pose_covariance_diagonal', [0.1, 0.1], '6 values'),
+    ]
+    for name, value, words in refusals:
         result, = client.set_parameters(**{name: value})
         assert not result.successful and words in result.reason, (name, result.reason)
     result, = client.set_parameters(publish_rate=50)
