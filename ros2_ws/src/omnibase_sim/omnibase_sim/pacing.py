@@ -8,6 +8,10 @@ microseconds of CPU).  When the process has fallen behind it does not sleep, so 
 steps run back to back (whole steps, dt unchanged) until it has caught up.  A step is *late*
 when it starts after the deadline of the step that follows it, i.e. it missed its slot.  With a
 real-time factor of 0 steps run as fast as possible and none is late.
+
+The factor may change (and :meth:`Pacer.restart` run) in another thread while :meth:`Pacer.wait`
+runs: a wake-up is due whenever the steps of the current one are used up, so that such a change
+always ends in a sleep at the new rate.
 """
 from __future__ import annotations
 
@@ -59,10 +63,10 @@ class Pacer:
 
     def wait(self) -> bool | None:
         """Sleep until the next step may run; return whether it is late, None when interrupted."""
-        self.wakeup = self._batch_left == 0
+        self.wakeup = self._batch_left <= 0
         if self._period_ns == 0.0:
-            os.sched_yield()  # unpaced: still let the node's other threads take the interpreter lock
             self._batch_left = (self.steps_per_wakeup if self.wakeup else self._batch_left) - 1
+            os.sched_yield()  # unpaced: still let the node's other threads take the interpreter lock
             return False
         due_ns = self._anchor_ns + round(self._index * self._period_ns)
         if self.wakeup:

@@ -100,6 +100,24 @@ def test_factor_zero_never_sleeps_and_is_never_late() -> None:
     assert clock.sleeps == [] and pacer.late_steps == 0
 
 
+def test_pacing_resumes_when_the_factor_goes_back_up_while_an_unpaced_step_yields(monkeypatch) -> None:
+    # The fuzz test found it: real_time_factor 0 then 1, set by the executor while the physics
+    # thread yielded in an unpaced wait, left the pacer never sleeping again (40x real time).
+    from omnibase_sim import pacing
+    clock = FakeClock()
+    pacer = Pacer(1 * MS, 0.0, clock.sleep, clock, steps_per_wakeup=10)
+    pacer.wait()  # unpaced, in the middle of a wake-up of 10 steps
+    monkeypatch.setattr(pacing.os, 'sched_yield', lambda: setattr(pacer, 'factor', 1.0))
+    pacer.wait()
+    monkeypatch.undo()
+    starts = []
+    for _ in range(20):
+        assert pacer.wait() is False
+        starts.append(clock.now)
+    assert starts == [1 * MS] * 10 + [11 * MS] * 10  # one sleep per wake-up of 10 steps, at 1 kHz
+    assert pacer.late_steps == 0
+
+
 def test_restart_puts_the_next_deadline_one_period_after_now() -> None:
     clock = FakeClock()
     pacer = _pacer(1.0, clock)
