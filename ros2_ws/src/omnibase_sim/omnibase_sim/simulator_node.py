@@ -28,7 +28,7 @@ from __future__ import annotations
 import threading
 import time
 import traceback
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -47,6 +47,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from rosgraph_msgs.msg import Clock as ClockMessage
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -69,6 +70,18 @@ __all__ = ['MAX_STEPS_PER_CALL', 'SimulatorNode', 'main']
 MAX_STEPS_PER_CALL = 100_000
 """Largest ``step`` request (about a second of work): the call runs in the executor, which answers
 nothing else meanwhile."""
+
+
+
+def _raw_send(publisher: Publisher) -> Callable[[bytes], None]:
+    """``publisher``'s publish of CDR bytes, without rclpy's per-call dispatch.
+
+    ``Publisher.publish`` checks the message type and enters the handle's context on each call,
+    about 1 us, 5 us per physics step with the state at 1 kHz.  The physics thread publishes only
+    bytes, and stops before the node destroys its publishers.
+    """
+    return publisher.handle.publish_raw
+
 
 _NAP_S = 0.01  # pacing sleeps up to this are uninterruptible time.sleep (cheaper than Event.wait)
 _THROTTLE_S = 2.0
@@ -119,6 +132,9 @@ class SimulatorNode(Node):
         self._rolling_pub = self.create_publisher(RollingForces, 'rolling_forces', STREAM_DEPTH)
         self._joint_pub = self.create_publisher(JointState, 'joint_states', STREAM_DEPTH)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._send_clock, self._send_odom, self._send_energy, self._send_rolling, self._send_joints = map(
+            _raw_send, (self._clock_pub, self._odom_pub, self._energy_pub, self._rolling_pub, self._joint_pub))
+        self._send_tf = _raw_send(self._tf_pub) if self._tf_pub is not None else None
         # Running free, the physics thread takes the commands itself at each step; in lockstep the
         # executor delivers them, so that the physics thread can sleep until the awaited one.
         self._command_sub = self.create_subscription(
@@ -247,10 +263,11 @@ class SimulatorNode(Node):
             expired = False
         if expired:
             self.get_logger().warning(
-                f'no wheel_torque_cmd for more than command_timeout = {sim.command_timeout} s: zero torque')
+                f'no wheel_torque_cmd for more than command_timeout = {sim.command_timeout} s: zero torque',
+                throttle_duration_sec=_THROTTLE_S)  # a tiny timeout expires every command
         state_due = sim.steps % self._period_steps == 0
         if state_due or sim.steps % self._clock_period_steps == 0:
-            self._clock_pub.publish(clock_bytes(sim.time_ns))
+            self._send_clock(clock_bytes(sim.time_ns))
         if state_due:
             self._publish_state()
 
@@ -258,18 +275,18 @@ class SimulatorNode(Node):
         """/clock and the state at the start time, once: on the first resume or the first step call."""
         if not self._started:
             self._started = True
-            self._clock_pub.publish(clock_bytes(self._sim.time_ns))
+            self._send_clock(clock_bytes(self._sim.time_ns))
             self._publish_state()
 
     def _publish_state(self) -> None:
         """odom, /tf, energy, rolling_forces, joint_states at the current sim time (lock held)."""
-        payloads = self._messages.serialize(self._sim.snapshot(), transform=self._tf_pub is not None)
-        self._odom_pub.publish(payloads.odometry)
-        if self._tf_pub is not None:
-            self._tf_pub.publish(payloads.transform)
-        self._energy_pub.publish(payloads.energy)
-        self._rolling_pub.publish(payloads.rolling_forces)
-        self._joint_pub.publish(payloads.joint_state)
+        payloads = self._messages.serialize(self._sim.snapshot(), transform=self._send_tf is not None)
+        self._send_odom(payloads.odometry)
+        if self._send_tf is not None:
+            self._send_tf(payloads.transform)
+        self._send_energy(payloads.energy)
+        self._send_rolling(payloads.rolling_forces)
+        self._send_joints(payloads.joint_state)
 
     def _nap(self, seconds: float) -> bool:
         """Pacing sleep; True when woken early (stop, pause, new real-time factor)."""
