@@ -4,7 +4,10 @@
 
 Runs the installed simulator at physics 1 kHz with the state topics at 100 Hz (alone, then with
 the installed controller and recorder beside it) and at 1 kHz (with both); then alone with
-``real_time_factor: 0`` for the highest real-time factor.  The controller runs at its default
+``real_time_factor: 0`` for the highest real-time factor.  Then what ``/clock`` costs the nodes on
+sim time and the recorder (which records /clock): the controller, the recorder and a bare rclpy
+node on sim time (it does nothing but follow /clock) beside the simulator with /clock every step (1 kHz) and with ``clock_period_steps: 10`` (/clock
+with each state message, 100 Hz).  The controller runs at its default
 200 Hz on sim time, the recorder records its default topics (/clock included) to a temporary
 bag.  Late steps and the real-time factor come from the simulator's own /diagnostics reports,
 CPU shares from /proc (user + system time over the measured window, 100 % = one core).
@@ -13,12 +16,14 @@ The baseline: in the same window of each paced run, a bare Python loop in its ow
 sleeps to 1 kHz deadlines and does nothing else.  On a virtual machine whose host pauses it
 that loop misses slots too; the simulator's late steps are to be read against it.
 
-Target (issue 4): 1 kHz held with < 0.1 % late steps and < 25 % of one core.
+Targets: 1 kHz held with < 0.1 % late steps and < 25 % of one core (issue 4); with the state at
+1 kHz beside the controller and the recorder, at most 20 % of one core (issue 16).
 """
 from __future__ import annotations
 
 import argparse
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -96,6 +101,19 @@ def stalls(seconds: float) -> tuple[int, float, float]:
     return count, total / 1e9, longest / 1e9
 
 
+def sim_time_node() -> None:
+    """A node on sim time that does nothing else: its CPU is what following /clock costs."""
+    import rclpy
+    from rclpy.parameter import Parameter
+    rclpy.init()
+    node = rclpy.create_node(f'sim_time_node_{os.getpid()}', namespace=NAMESPACE,
+                             parameter_overrides=[Parameter('use_sim_time', value=True)])
+    try:
+        rclpy.spin(node)
+    except KeyboardInterrupt:
+        pass
+
+
 def measure(label: str, seconds: float, sim_params: dict, helpers: tuple[str, ...]) -> Result:
     """Run the simulator (and ``helpers``) and read its diagnostics over ``seconds`` after warm-up."""
     import rclpy
@@ -121,23 +139,31 @@ def measure(label: str, seconds: float, sim_params: dict, helpers: tuple[str, ..
         if 'recorder' in helpers:
             processes['recorder'] = NodeProcess('omnibase_bag', 'recorder', namespace=NAMESPACE,
                                                 params={'output': f'{tmp}/bag'})
+        listener = (subprocess.Popen([sys.executable, __file__, '--role', 'sim_time_node'])
+                    if 'sim_time_node' in helpers else None)
         baseline = None
         try:
             _spin_for(node, WARM_UP_S)
             first = len(reports)
-            cpu0 = {role: cpu_seconds(p.process.pid) for role, p in processes.items()}
+            pids = {role: p.process.pid for role, p in processes.items()}
+            if listener is not None:
+                pids['sim_time_node'] = listener.pid
+            cpu0 = {role: cpu_seconds(pid) for role, pid in pids.items()}
             wall0, stat0 = time.monotonic(), machine_times()
             if paced:
                 baseline = subprocess.Popen([sys.executable, __file__, '--role', 'baseline', '--seconds',
                                              str(seconds)], stdout=subprocess.PIPE, text=True)
             _spin_for(node, seconds)
             wall = time.monotonic() - wall0
-            cpu = {role: (cpu_seconds(p.process.pid) - cpu0[role]) / wall for role, p in processes.items()}
+            cpu = {role: (cpu_seconds(pid) - cpu0[role]) / wall for role, pid in pids.items()}
             machine = machine_shares(stat0, machine_times())
             baseline_late = float(baseline.communicate(timeout=60)[0]) if baseline else None
         finally:
             for process in processes.values():
                 process.stop()
+            if listener is not None:
+                listener.send_signal(signal.SIGINT)
+                listener.wait(10)
             node.destroy_node()
     window = reports[first:]
     if len(window) < 2:
@@ -159,10 +185,13 @@ def _spin_for(node, seconds: float) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--seconds', type=float, default=20.0, help='measured window per run (s)')
-    parser.add_argument('--role', choices=('baseline',), help=argparse.SUPPRESS)
+    parser.add_argument('--role', choices=('baseline', 'sim_time_node'), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.role == 'baseline':
         print(baseline(args.seconds)[0])
+        return
+    if args.role == 'sim_time_node':
+        sim_time_node()
         return
     import rclpy
     rclpy.init()
@@ -190,7 +219,14 @@ def report(seconds: float) -> None:
         measure('physics 1 kHz, state 100 Hz, alone, real_time_factor 0', seconds,
                 {'publish_rate': 100, 'real_time_factor': 0.0}, ()),
     ]
-    for run in runs:
+    clock_runs = [
+        measure(f'physics 1 kHz, state 100 Hz, clock_period_steps {steps} (/clock at {1000 // steps} Hz), '
+                f'with controller + recorder + a bare node on sim time', seconds,
+                {'publish_rate': 100, 'real_time_factor': 1.0, 'clock_period_steps': steps},
+                ('controller', 'recorder', 'sim_time_node'))
+        for steps in (1, 10)
+    ]
+    for run in runs + clock_runs:
         cpu = ', '.join(f'{role} {100 * share:.1f} %' for role, share in run.cpu.items())
         late = f'{run.late_steps} of {run.paced_steps} late ({100 * run.late_steps / run.paced_steps:.3f} %)' \
             if run.paced_steps else 'unpaced'
@@ -199,11 +235,19 @@ def report(seconds: float) -> None:
             late += f'; bare sleep loop in the same window: {100 * run.baseline_late:.3f} % late{ratio}'
         print(f'{run.label}:\n  real-time factor {run.real_time_factor:.3f}, {late}\n  CPU of one core: {cpu}'
               f'\n  machine: {100 * run.machine[0]:.0f} % busy, {100 * run.machine[1]:.1f} % stolen by the hypervisor')
+    every, thinned = (run.cpu for run in clock_runs)
+    print('\n/clock at 1 kHz against 100 Hz (same run): ' + ', '.join(
+        f'{role} {100 * every[role]:.1f} % -> {100 * thinned[role]:.1f} % of a core (ratio '
+        f'{thinned[role] / every[role]:.2f})' for role in ('sim_time_node', 'controller', 'recorder', 'simulator')))
     target = runs[1]
     late_share = target.late_steps / target.paced_steps
     print(f'\ntarget, state 100 Hz beside controller and recorder: CPU {100 * target.cpu["simulator"]:.1f} % '
           f'({"met" if target.cpu["simulator"] < 0.25 else "NOT met"}: < 25 %), late steps {100 * late_share:.3f} % '
           f'({"met" if late_share < 0.001 else "NOT met"}: < 0.1 %)')
+    fast = runs[2].cpu['simulator']
+    print(f'target, state 1 kHz beside controller and recorder: CPU {100 * fast:.1f} % '
+          f'({"met" if fast <= 0.20 else "NOT met"}: <= 20 %)')
+    print(f'load average at the end {os.getloadavg()[0]:.2f}')
 
 
 if __name__ == '__main__':
