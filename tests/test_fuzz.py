@@ -347,7 +347,8 @@ def test_parameter_fuzz(healthy: Base, role: str) -> None:
     original = call_until_answered(healthy.node, lambda: client.get_parameters([d.name for d in runtime]))
     since = len(healthy.odom)
     tried, accepted = 0, []
-    for descriptor in runtime:
+    for descriptor, value_msg in zip(runtime, original.values):
+        restore = [Parameter.from_parameter_msg(_msg(descriptor.name, value_msg))]
         for value in PARAMETER_VALUES:
             parameter = _parameter(descriptor.name, value)
             if parameter is None:
@@ -358,14 +359,13 @@ def test_parameter_fuzz(healthy: Base, role: str) -> None:
             result = answer.results[0]
             if _absurd_for(descriptor, value):
                 assert not result.successful and result.reason, (role, descriptor.name, value)
-            elif result.successful:
-                accepted.append(descriptor.name)
-    restore = [Parameter.from_parameter_msg(_msg(d.name, v)) for d, v in zip(runtime, original.values)]
-    answer = call_until_answered(healthy.node, lambda: client.set_parameters(restore))
-    assert answer is not None and all(r.successful for r in answer.results), answer
+            elif result.successful:  # in range (a denormal timeout, real_time_factor 0): set back at once
+                accepted.append(f'{descriptor.name}={value!r}'[:60])
+                answer = call_until_answered(healthy.node, lambda: client.set_parameters(restore))
+                assert answer is not None and answer.results[0].successful, (descriptor.name, answer)
     SENT[f'{role}_parameters'] = tried
     print(f'\n{role}: {tried} values tried on {len(runtime)} runtime parameters, {len(accepted)} in range '
-          f'accepted (then restored)')
+          f'accepted (each set back at once): {accepted}')
     _check(healthy, f'{role}_parameters', since)
 
 
