@@ -56,7 +56,7 @@ def _demo_cases(tmp_path: Path, not_a_folder: Path) -> dict[str, tuple[list[str]
     (tmp_path / 'good.yaml').write_text(SCENARIO)
     good = str(tmp_path / 'good.yaml')
     return {
-        'unknown scenario': (['--scenario', 'identify'], "'identify'"),
+        'unknown scenario': (['--scenario', 'no_such_scenario'], "'no_such_scenario'"),
         'missing scenario file': (['--scenario', str(tmp_path / 'none.yaml')], 'none.yaml: cannot read'),
         'unreadable scenario file': (['--scenario', str(tmp_path / 'folder.yaml')], 'folder.yaml: cannot read'),
         'invalid scenario file': (['--scenario', str(tmp_path / 'broken.yaml')], 'broken.yaml: not valid YAML'),
@@ -84,7 +84,7 @@ def test_regenerate_names_bad_input_before_any_node_starts(tmp_path: Path, not_a
     (tmp_path / 'out' / 'good').mkdir(parents=True)
     (tmp_path / 'out' / 'good' / 'notes.txt').write_text('not a bag')
     cases = {
-        'identify': ['identify', '-o', str(tmp_path)],
+        'no_such_scenario': ['no_such_scenario', '-o', str(tmp_path)],
         'good: exists and is not a bag': [str(tmp_path / 'good.yaml'), '-o', str(tmp_path / 'out')],
         'a_file: not a directory': [str(tmp_path / 'good.yaml'), '-o', str(not_a_folder)],
     }
