@@ -85,6 +85,43 @@ def test_offline_control_law_reproduces_the_recorded_torques(bag: Path) -> None:
 
 
 @pytest.mark.parametrize('bag', BAGS, ids=[bag.name for bag in BAGS])
+def test_the_ci_bags_torques_come_out_bit_for_bit(bag) -> None:
+    """The recorded cmd_vel, joint states and odom yaw of each CI bag, fed as the lockstep node feeds them
+    (commands stamped <= the state, dt from the state stamps, the first 1 / control_rate), give the recorded
+    wheel torques in every bit (the live replay below checks the same end to end)."""
+    from omnibase_control.commands import VelocityCommand
+    from omnibase_control.controller_parameters import base_parameters, command_limits, pid_gains
+    from omnibase_control.wheel_controller import WheelController
+    _, run, parameters = _load(bag)
+    values = parameters['controller']
+    controller = WheelController(
+        base_parameters(values), pid_gains(values), limits=command_limits(values),
+        torque_limit=values['max_wheel_torque'], anti_windup=values['anti_windup'],
+        derivative_time_constant=values['derivative_time_constant'], command_timeout=values['cmd_vel_timeout'],
+        reject_linear_velocity=values['reject_linear_velocity'],
+        reject_angular_velocity=values['reject_angular_velocity'])
+    commands, joints, odom, torques = (run.get(name) for name in ('cmd_vel', 'joint_states', 'odom',
+                                                                   'wheel_torque_cmd'))
+    yaw = dict(zip(odom.stamp_ns.tolist(), odom['yaw'].tolist()))
+    recorded: dict[int, list[float]] = {}
+    for stamp, torque in zip(torques.stamp_ns.tolist(), torques['torque'].tolist()):
+        recorded.setdefault(stamp, torque)  # the first: the node's shutdown zero repeats the last stamp
+    pending = list(zip(commands.stamp_ns.tolist(), commands['twist'].tolist(), commands['fixed_frame'].tolist()))
+    previous, compared = None, 0
+    for stamp, rates in zip(joints.stamp_ns.tolist(), joints['velocity'].tolist()):
+        while pending and pending[0][0] <= stamp:
+            command_stamp, twist, fixed = pending.pop(0)
+            assert controller.submit(VelocityCommand(command_stamp, 'odom' if fixed else 'base_link',
+                                                     tuple(twist)), stamp) is None
+        dt = 1.0 / values['control_rate'] if previous is None else (stamp - previous) * 1e-9
+        previous = stamp
+        step = controller.step(rates, stamp, yaw.get(stamp), dt)
+        assert np.asarray(step.pid.torque).tobytes() == np.asarray(recorded[stamp]).tobytes(), stamp
+        compared += 1
+    assert compared == len(recorded) > 200
+
+
+@pytest.mark.parametrize('bag', BAGS, ids=[bag.name for bag in BAGS])
 def test_invariants_hold_along_the_recording(bag: Path) -> None:
     from omnibase_model import chassis_to_wheel_rates, chassis_to_world, mass_matrix
     _, run, parameters = _load(bag)

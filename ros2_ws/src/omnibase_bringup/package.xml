@@ -9,6 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>omnibase_model</exec_depend>
   <exec_depend>omnibase_ros</exec_depend>
   <exec_depend>omnibase_sim</exec_depend>
   <exec_depend>omnibase_control</exec_depend>

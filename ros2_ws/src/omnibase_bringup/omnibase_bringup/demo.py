@@ -27,9 +27,13 @@ from typing import Any
 import rclpy
 from rclpy.node import Node
 
+from omnibase_bag.errors import BagError
+from omnibase_bag.identify_bag import identify_bag
+from omnibase_bag.identify_report import format_summary
 from omnibase_control.scenario import Scenario, ScenarioError
+from omnibase_model import BaseParameters
 from omnibase_ros.processes import NodeProcess
-from omnibase_sim.parameters import SIMULATOR_PARAMETERS
+from omnibase_sim.parameters import PHYSICAL_PARAMETERS, SIMULATOR_PARAMETERS
 
 from .cli import OneLineParser
 from .orchestration import (CONTROLLER, EXECUTOR_NAMES, PLAYER, SIMULATOR, ClosedLoopRun, checked_scenario,
@@ -38,6 +42,7 @@ from .orchestration import (CONTROLLER, EXECUTOR_NAMES, PLAYER, SIMULATOR, Close
 CONTROL_RATE = 200  # Hz: the controller's rate, and the simulator's publish rate in lockstep
 PHYSICS_RATE = next(spec.default for spec in SIMULATOR_PARAMETERS if spec.name == 'physics_rate')
 ANALYSIS_TIMEOUT = 120.0  # s of wall time for the analysis of the bag
+IDENTIFY_SCENARIO = 'identify'  # the shipped scenario whose summary ends with the identified base
 
 
 @dataclass(frozen=True)
@@ -67,7 +72,7 @@ def parse_arguments(argv: list[str]) -> argparse.Namespace:
     """The demo's command line."""
     parser = OneLineParser(prog='omnibase demo', description=__doc__.splitlines()[0])
     parser.add_argument('--scenario', default='strafe_spin',
-                        help='scenario name (square, strafe_spin, circle) or YAML file (default: strafe_spin)')
+                        help='scenario name (square, strafe_spin, circle, identify) or YAML file (default: strafe_spin)')
     parser.add_argument('--output', type=Path, default=None,
                         help='run folder, new (default: runs/<date>-<scenario> in the working directory)')
     parser.add_argument('--real-time', action='store_true',
@@ -147,6 +152,17 @@ def energy_report(run: DemoRun) -> list[str]:
             f'({lyapunov.get("increases", 0)} rises, where the command changes)']
 
 
+def identification_report(run: DemoRun) -> list[str]:
+    """The identify scenario: m_b, I_b, J_r and b identified from the bag against the simulated ones."""
+    if run.scenario.name != IDENTIFY_SCENARIO:
+        return []
+    simulated = BaseParameters.from_mapping({spec.name: spec.default for spec in PHYSICAL_PARAMETERS})
+    try:
+        return format_summary(identify_bag(run.folder / 'bag', simulated=simulated)).splitlines()
+    except BagError as error:
+        return [f'  identification: {error}']
+
+
 def files_report(run: DemoRun) -> list[str]:
     """What the bag lacks and where the run's files are."""
     return [f'  missing topics: {", ".join(run.metrics.get("missing_topics") or []) or "none"}',
@@ -155,7 +171,8 @@ def files_report(run: DemoRun) -> list[str]:
             f'  node logs and parameters.yaml: {run.folder / "logs"}, {run.folder / "parameters.yaml"}']
 
 
-REPORTS: list[Callable[[DemoRun], list[str]]] = [speed_report, tracking_report, energy_report, files_report]
+REPORTS: list[Callable[[DemoRun], list[str]]] = [speed_report, tracking_report, energy_report,
+                                                  identification_report, files_report]
 """The sections of the summary, in order; a further report (an identification summary, say) is one
 more function of a :class:`DemoRun` inserted here."""
 

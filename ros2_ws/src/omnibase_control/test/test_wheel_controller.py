@@ -6,7 +6,6 @@ not grow. Figures (settling times, V growth) go to the test report through ``rec
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -253,49 +252,6 @@ def test_float_step_equals_the_numpy_reference_bit_for_bit(params, seed: int) ->
         assert a.lyapunov_rate == pytest.approx(b.lyapunov_rate, rel=1e-9, abs=1e-9 * max(1.0, abs(b.lyapunov)))
         saturated += any(a.pid.saturated)
     assert saturated > 20
-
-
-CI_BAGS = sorted(path.parent for path in
-                 (Path(__file__).resolve().parents[4] / 'tests' / 'data').glob('*/metadata.yaml'))
-
-
-@pytest.mark.parametrize('bag', CI_BAGS, ids=[bag.name for bag in CI_BAGS])
-def test_the_ci_bags_torques_come_out_bit_for_bit(bag) -> None:
-    """The recorded cmd_vel, joint states and odom yaw of each CI bag, fed as the lockstep node feeds them
-    (commands stamped <= the state, dt from the state stamps, the first 1 / control_rate), give the recorded
-    wheel torques in every bit (the live replay in tests/ checks the same end to end)."""
-    pytest.importorskip('omnibase_bag')
-    from omnibase_bag.reader import BagReader
-    from omnibase_bag.run_parameters import read_run_parameters
-    from omnibase_bag.series import read_series
-
-    from omnibase_control.controller_parameters import base_parameters, command_limits, pid_gains
-    run, values = read_series(BagReader(bag)), read_run_parameters(bag)['controller']
-    controller = WheelController(
-        base_parameters(values), pid_gains(values), limits=command_limits(values),
-        torque_limit=values['max_wheel_torque'], anti_windup=values['anti_windup'],
-        derivative_time_constant=values['derivative_time_constant'], command_timeout=values['cmd_vel_timeout'],
-        reject_linear_velocity=values['reject_linear_velocity'],
-        reject_angular_velocity=values['reject_angular_velocity'])
-    commands, joints, odom, torques = (run.get(name) for name in ('cmd_vel', 'joint_states', 'odom',
-                                                                   'wheel_torque_cmd'))
-    yaw = dict(zip(odom.stamp_ns.tolist(), odom['yaw'].tolist()))
-    recorded: dict[int, list[float]] = {}
-    for stamp, torque in zip(torques.stamp_ns.tolist(), torques['torque'].tolist()):
-        recorded.setdefault(stamp, torque)  # the first: the node's shutdown zero repeats the last stamp
-    pending = list(zip(commands.stamp_ns.tolist(), commands['twist'].tolist(), commands['fixed_frame'].tolist()))
-    previous, compared = None, 0
-    for stamp, rates in zip(joints.stamp_ns.tolist(), joints['velocity'].tolist()):
-        while pending and pending[0][0] <= stamp:
-            command_stamp, twist, fixed = pending.pop(0)
-            assert controller.submit(VelocityCommand(command_stamp, 'odom' if fixed else 'base_link',
-                                                     tuple(twist)), stamp) is None
-        dt = 1.0 / values['control_rate'] if previous is None else (stamp - previous) * 1e-9
-        previous = stamp
-        step = controller.step(rates, stamp, yaw.get(stamp), dt)
-        assert _bits(step.pid.torque) == _bits(recorded[stamp]), stamp
-        compared += 1
-    assert compared == len(recorded) > 200
 
 
 # ------------------------------------------------------------------ state that cannot be poisoned
