@@ -7,7 +7,11 @@ at most ``steps_per_wakeup - 1`` steps (each wake-up of a virtual machine costs 
 microseconds of CPU).  When the process has fallen behind it does not sleep, so the missed
 steps run back to back (whole steps, dt unchanged) until it has caught up.  A step is *late*
 when it starts after the deadline of the step that follows it, i.e. it missed its slot.  With a
-real-time factor of 0 steps run as fast as possible and none is late.
+real-time factor of 0 steps run as fast as possible and none is late; each such step then yields
+the processor (and the interpreter lock) to the node's other threads, unless the stepping thread
+blocks elsewhere anyway (``yield_unpaced=False``: in lockstep it waits for every control period's
+answer, and a yield per step would hand the interpreter to the executor for up to a switch
+interval each time).
 
 The factor may change (and :meth:`Pacer.restart` run) in another thread while :meth:`Pacer.wait`
 runs: a wake-up is due whenever the steps of the current one are used up, so that such a change
@@ -30,8 +34,10 @@ class Pacer:
     """
 
     def __init__(self, dt_ns: float, factor: float, sleep: Callable[[float], bool],
-                 clock: Callable[[], int] = time.monotonic_ns, steps_per_wakeup: int = 1) -> None:
+                 clock: Callable[[], int] = time.monotonic_ns, steps_per_wakeup: int = 1,
+                 yield_unpaced: bool = True) -> None:
         self._dt_ns = dt_ns
+        self._yield_unpaced = yield_unpaced
         self._sleep = sleep
         self._clock = clock
         self.steps_per_wakeup = steps_per_wakeup
@@ -66,7 +72,8 @@ class Pacer:
         self.wakeup = self._batch_left <= 0
         if self._period_ns == 0.0:
             self._batch_left = (self.steps_per_wakeup if self.wakeup else self._batch_left) - 1
-            os.sched_yield()  # unpaced: still let the node's other threads take the interpreter lock
+            if self._yield_unpaced:
+                os.sched_yield()  # unpaced: still let the node's other threads take the interpreter lock
             return False
         due_ns = self._anchor_ns + round(self._index * self._period_ns)
         if self.wakeup:

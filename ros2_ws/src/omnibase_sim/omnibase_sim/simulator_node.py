@@ -126,7 +126,7 @@ class SimulatorNode(Node):
         self._thread_priority = p['thread_priority']
         self._priority = 0  # the physics thread's current SCHED_FIFO priority (0: normal)
         self._pacer = Pacer(NS_PER_S / p['physics_rate'], p['real_time_factor'], self._nap,
-                            steps_per_wakeup=p['steps_per_wakeup'])
+                            steps_per_wakeup=p['steps_per_wakeup'], yield_unpaced=not self._lockstep)
 
         self._clock_pub = self.create_publisher(ClockMessage, '/clock', STREAM_DEPTH)
         self._odom_pub = self.create_publisher(Odometry, 'odom', STREAM_DEPTH)

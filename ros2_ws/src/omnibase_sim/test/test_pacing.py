@@ -118,6 +118,20 @@ def test_pacing_resumes_when_the_factor_goes_back_up_while_an_unpaced_step_yield
     assert pacer.late_steps == 0
 
 
+def test_unpaced_steps_yield_the_processor_unless_told_not_to(monkeypatch) -> None:
+    # Lockstep blocks at every control period anyway; a yield per step there cost the one-process
+    # demo about two thirds of its wall time (the executor kept the interpreter each time).
+    from omnibase_sim import pacing
+    yields = []
+    monkeypatch.setattr(pacing.os, 'sched_yield', lambda: yields.append(1))
+    clock = FakeClock()
+    for yield_unpaced, expected in ((True, 25), (False, 0)):
+        yields.clear()
+        pacer = Pacer(1 * MS, 0.0, clock.sleep, clock, steps_per_wakeup=10, yield_unpaced=yield_unpaced)
+        assert [pacer.wait() for _ in range(25)] == [False] * 25
+        assert len(yields) == expected and clock.sleeps == []
+
+
 def test_restart_puts_the_next_deadline_one_period_after_now() -> None:
     clock = FakeClock()
     pacer = _pacer(1.0, clock)
