@@ -24,14 +24,15 @@
 # acceleration; 25 rad/s at the wheel is 1 m/s of rim speed.
 /**/controller:
   ros__parameters:
-    lockstep: false                # true: one step per received joint state (LOCKSTEP protocol)
-    control_rate: 200.0            # Hz, on the node clock (sim time under use_sim_time)
+    lockstep: false                # true: each answer waits for its odom and stamped cmd_vel (LOCKSTEP protocol)
+    control_rate: 200.0            # Hz expected of joint_states (one step each, dt from their stamps)
     lockstep_timeout: 2.0          # s, wall time to wait for the stamped cmd_vel / odom of a joint state
     cmd_vel_type: auto             # auto | twist | twist_stamped; auto follows the publishers and logs it
     command_frame: base_link       # base_link (chassis velocity, REP 105) | odom (fixed-frame velocity)
     frame_prefix: ''
     cmd_vel_timeout: 0.5           # s; then the reference is zero (braking); older stamped commands are dropped
     joint_state_timeout: 0.25      # s without joint_states: one zero torque command, then no output
+    max_joint_rate: 200.0          # rad/s; joint states reporting a faster wheel are refused
     kp: [0.7, 0.7, 0.7]            # N m s/rad, wheels 1, 2, 3 (or one value)
     ki: [8.75, 8.75, 8.75]         # N m/rad
     kd: [0.002, 0.002, 0.002]      # N m s^2/rad

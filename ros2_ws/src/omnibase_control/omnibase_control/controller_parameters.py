@@ -14,8 +14,10 @@ from omnibase_model.pid import PidGains
 from omnibase_ros.parameters import ParameterSpec
 
 from .command_limits import CommandLimits
+from .gain_design import gain_problem
 
-__all__ = ['CONTROLLER_PARAMETERS', 'GAIN_NAMES', 'LIMIT_NAMES', 'PHYSICAL_NAMES', 'base_parameters', 'command_limits', 'pid_gains']
+__all__ = ['CONTROLLER_PARAMETERS', 'GAIN_NAMES', 'LIMIT_NAMES', 'PHYSICAL_NAMES', 'base_parameters', 'change_problem',
+           'command_limits', 'pid_gains']
 
 _MODEL = BaseParameters()
 PHYSICAL_NAMES = ('wheel_radius', 'base_radius', 'base_mass', 'base_inertia', 'wheel_inertia', 'wheel_friction')
@@ -37,20 +39,21 @@ def _limit(name: str, default: float, description: str) -> ParameterSpec:
     return _positive(name, default, description + '; .inf = no limit', maximum=math.inf)
 
 
-_PHYSICAL_DESCRIPTIONS = {
-    'wheel_radius': 'r, wheel radius (m)',
-    'base_radius': 'L, distance from the centre to each wheel (m)',
-    'base_mass': 'm_b, chassis mass (kg), for V',
-    'base_inertia': 'I_b, chassis yaw inertia (kg m^2), for V',
-    'wheel_inertia': 'J_r, wheel spin inertia (kg m^2), for V',
+_PHYSICAL_DESCRIPTIONS = {  # name: (description, upper bound: the simulator's)
+    'wheel_radius': ('r, wheel radius (m)', 1.0),
+    'base_radius': ('L, distance from the centre to each wheel (m)', 10.0),
+    'base_mass': ('m_b, chassis mass (kg), for V', 1e4),
+    'base_inertia': ('I_b, chassis yaw inertia (kg m^2), for V', 1e4),
+    'wheel_inertia': ('J_r, wheel spin inertia (kg m^2), for V', 100.0),
 }
 
 CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('lockstep', bool, False,
-                  'compute once per received joint_states message (LOCKSTEP protocol) instead of on a timer',
+                  'LOCKSTEP protocol: the answer to each joint state waits for its odom and stamped cmd_vel',
                   read_only=True),
-    _positive('control_rate', 200.0, 'PID rate (Hz) on the node clock (sim time under use_sim_time); '
-              'lockstep: only the first step uses 1/control_rate', maximum=10000.0, read_only=True),
+    _positive('control_rate', 200.0, 'expected joint_states rate (Hz): the controller steps once per joint state '
+              'with dt from the state stamps; 1/control_rate is the dt of the first step and after a gap, '
+              'and the period the gains are checked at', maximum=10000.0, read_only=True),
     _positive('lockstep_timeout', 2.0, 'lockstep: wall time (s) to wait for a stamped cmd_vel or odom before '
               'answering a joint state anyway (logged)', maximum=60.0),
     ParameterSpec('cmd_vel_type', str, 'auto', 'message type of cmd_vel; auto follows the publishers and logs it',
@@ -63,12 +66,15 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('frame_prefix', str, '', 'prefix of the frame ids and joint names (multi-robot)', read_only=True),
     _positive('cmd_vel_timeout', 0.5, 'a command older than this (s) is replaced by zero and the base brakes; '
               'stamped commands older than this on arrival are dropped', maximum=3600.0),
-    _positive('joint_state_timeout', 0.25, 'without joint_states for this long (s) the torque output stops '
-              '(one zero command); timer mode only', maximum=3600.0),
-    _positive('kp', [0.7, 0.7, 0.7], 'K_P per wheel (N m s/rad): 1 value or 3', check=_one_or_three),
-    _positive('ki', [8.75, 8.75, 8.75], 'K_I per wheel (N m/rad): 1 value or 3', check=_one_or_three),
+    _positive('joint_state_timeout', 0.25, 'free running: without joint_states for this long (s) the torque '
+              'output stops (one zero command); a longer gap between two state stamps is not taken as dt',
+              maximum=3600.0),
+    _positive('max_joint_rate', 200.0, 'largest wheel rate (rad/s) a joint state may report; states beyond '
+              'it are refused (warning)', maximum=1e4),
+    _positive('kp', [0.7, 0.7, 0.7], 'K_P per wheel (N m s/rad): 1 value or 3', maximum=1e3, check=_one_or_three),
+    _positive('ki', [8.75, 8.75, 8.75], 'K_I per wheel (N m/rad): 1 value or 3', maximum=1e5, check=_one_or_three),
     _positive('kd', [0.002, 0.002, 0.002], 'K_D per wheel (N m s^2/rad, an added wheel inertia): 1 value or 3',
-              check=_one_or_three),
+              maximum=1e2, check=_one_or_three),
     ParameterSpec('derivative_time_constant', float, 0.005,
                   'first-order filter of the D term, on the measured wheel rates (s); 0 = unfiltered',
                   minimum=0.0, maximum=1.0, read_only=True),
@@ -83,9 +89,10 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
               maximum=math.inf),
     _positive('reject_angular_velocity', 30.0, 'commands with a yaw rate above this (rad/s) are ignored (warning)',
               maximum=math.inf),
-    *(_positive(name, getattr(_MODEL, name), text, read_only=True) for name, text in _PHYSICAL_DESCRIPTIONS.items()),
+    *(_positive(name, getattr(_MODEL, name), text, maximum=maximum, read_only=True)
+      for name, (text, maximum) in _PHYSICAL_DESCRIPTIONS.items()),
     ParameterSpec('wheel_friction', float, _MODEL.wheel_friction, 'b, wheel axle viscous friction (N m s/rad)',
-                  minimum=0.0, read_only=True),
+                  minimum=0.0, maximum=100.0, read_only=True),
 )
 
 
@@ -106,3 +113,14 @@ def command_limits(values: Mapping[str, Any]) -> CommandLimits:
 def base_parameters(values: Mapping[str, Any]) -> BaseParameters:
     """BaseParameters from the physical parameter values."""
     return BaseParameters.from_mapping({name: values[name] for name in PHYSICAL_NAMES})
+
+
+def change_problem(values: Mapping[str, Any]) -> str | None:
+    """Why the parameter values after a change must be refused as a whole, or None.
+
+    The gains must give a stable sampled closed loop at 1 / control_rate
+    (:func:`omnibase_control.gain_design.gain_problem`).
+    """
+    problem = gain_problem(base_parameters(values), pid_gains(values), 1.0 / values['control_rate'],
+                           values['derivative_time_constant'])
+    return None if problem is None else f'{", ".join(GAIN_NAMES)}: {problem}'

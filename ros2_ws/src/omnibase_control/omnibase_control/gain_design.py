@@ -26,10 +26,12 @@ from typing import NamedTuple
 
 import numpy as np
 
+from omnibase_model.kinematics import wheel_matrix
 from omnibase_model.parameters import BaseParameters
 from omnibase_model.pid import PidGains
 
-__all__ = ['ModeResponse', 'loop_summary', 'mode_inertias', 'mode_response', 'sampled_loop_matrix', 'sampled_spectral_radius']
+__all__ = ['ModeResponse', 'gain_problem', 'loop_summary', 'mode_inertias', 'mode_response', 'sampled_loop_matrix',
+           'sampled_spectral_radius', 'wheel_loop_matrix']
 
 
 def mode_inertias(params: BaseParameters) -> tuple[float, float]:
@@ -105,3 +107,52 @@ def loop_summary(params: BaseParameters, gains: PidGains, dt: float, time_consta
         parts.append(f'{name} mode J = {inertia:.4g} kg m^2: zeta {mode.damping_ratio:.2f}, '
                      f'omega_n {mode.natural_frequency:.1f} rad/s, sampled spectral radius {radius:.3f}')
     return '; '.join(parts), stable
+
+
+def wheel_loop_matrix(params: BaseParameters, gains: PidGains, dt: float, time_constant: float = 0.0) -> np.ndarray:
+    r"""One period of the sampled PID loop on the three coupled wheels, as a 12x12 matrix.
+
+    The loop of :func:`sampled_loop_matrix` with 3x3 blocks, for any gains per wheel: state
+    :math:`[\Omega_k, \theta_{k-1}, d_{k-1}, \Omega_{k-1}]`, diagonal gain matrices, and the wheels
+    :math:`\dot\Omega_r = A(\tau - b\,\Omega_r)` with :math:`A = J_w^{-1} = E M^{-1} E^T` ((3)-(7)),
+    so :math:`\Omega_{k+1} = D\,\Omega_k + B\,\tau_k` with :math:`D = e^{-bA\Delta t}` and
+    :math:`B = (I - D)/b` (:math:`A\Delta t` for b = 0), from the eigendecomposition of A.
+    """
+    e = wheel_matrix(params)
+    inverse_inertia = e @ np.diag(1.0 / np.asarray(params.mass_matrix_diagonal)) @ e.T
+    b = params.wheel_friction
+    eye, zero = np.eye(3), np.zeros((3, 3))
+    if b > 0.0:
+        lam, vectors = np.linalg.eigh(inverse_inertia)
+        decay_diag = np.exp(-b * dt * lam)
+        decay = vectors @ np.diag(decay_diag) @ vectors.T
+        gain = vectors @ np.diag((1.0 - decay_diag) / b) @ vectors.T
+    else:
+        decay, gain = eye, dt * inverse_inertia
+    a = dt / (time_constant + dt)
+    omega = np.hstack([eye, zero, zero, zero])
+    theta = np.hstack([dt * eye, eye, zero, zero])
+    derivative = np.hstack([a / dt * eye, zero, (1.0 - a) * eye, -a / dt * eye])
+    kp, ki, kd = (np.diag(values) for values in (gains.kp, gains.ki, gains.kd))
+    torque = -kp @ omega - ki @ theta - kd @ derivative
+    return np.vstack([decay @ omega + gain @ torque, theta, derivative, omega])
+
+
+def gain_problem(params: BaseParameters, gains: PidGains, dt: float, time_constant: float) -> str | None:
+    """Why ``gains`` must not be used at the period ``dt`` (s), or None when the sampled loop is stable.
+
+    Unstable (spectral radius of :func:`wheel_loop_matrix` >= 1) or not analysable (the matrix or
+    its eigenvalues not finite); never raises for finite positive gains.
+    """
+    with np.errstate(all='ignore'):
+        matrix = wheel_loop_matrix(params, gains, dt, time_constant)
+        if not np.all(np.isfinite(matrix)):
+            return 'the closed-loop analysis fails: the sampled loop matrix is not finite'
+        try:
+            radius = float(np.max(np.abs(np.linalg.eigvals(matrix))))
+        except np.linalg.LinAlgError as error:
+            return f'the closed-loop analysis fails: {error}'
+    if not radius < 1.0:
+        return (f'the sampled closed loop would be unstable at {1.0 / dt:g} Hz '
+                f'(spectral radius {radius:.3g} >= 1)')
+    return None

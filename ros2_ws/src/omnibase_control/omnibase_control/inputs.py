@@ -1,45 +1,77 @@
-"""Reading the controller's input messages: joint states, twists, and which cmd_vel type to take.
+"""Reading the controller's input messages: joint states, odom yaw, twists, and which cmd_vel type to take.
 
 Duck-typed on the message fields, so the functions are tested with real messages but need no node.
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
+from typing import NamedTuple
 
-import numpy as np
-from numpy.typing import NDArray
+from omnibase_ros.conversions import all_finite, quaternion_to_yaw
 
-__all__ = ['TWIST', 'TWIST_STAMPED', 'JointStateReader', 'choose_cmd_vel_type', 'planar_twist']
+__all__ = ['TWIST', 'TWIST_STAMPED', 'JointStateReader', 'choose_cmd_vel_type', 'odometry_yaw', 'planar_twist']
 
 TWIST = 'geometry_msgs/msg/Twist'
 TWIST_STAMPED = 'geometry_msgs/msg/TwistStamped'
+_UNIT_TOLERANCE = 1e-3  # |x^2 + y^2 + z^2 + w^2 - 1| of an odom orientation
 
 
 class JointStateReader:
-    """Wheel rates Omega_r from ``sensor_msgs/JointState`` messages, in the joint order of E.
+    """Wheel rates Omega_r from the names and velocities of a ``sensor_msgs/JointState``, in the joint order of E.
 
     The message may list other joints and in any order; the index map is cached per name list.
+    ``max_rate`` (rad/s) is the largest wheel rate believed: a larger one refuses the state.
     """
 
-    def __init__(self, joint_names: Sequence[str]) -> None:
+    def __init__(self, joint_names: Sequence[str], max_rate: float) -> None:
         self.joint_names = tuple(joint_names)
+        self.max_rate = max_rate
         self._names: tuple[str, ...] = ()
-        self._indices: list[int] = []
+        self._indices: tuple[int, ...] = ()
 
-    def wheel_rates(self, msg) -> NDArray[np.float64]:
-        """Omega_r (rad/s), shape (3,); ValueError with the reason for an unusable message."""
-        names = tuple(msg.name)
+    def wheel_rates(self, names: Sequence[str], velocity: Sequence[float]) -> tuple[float, float, float]:
+        """Omega_r (rad/s) of wheels 1, 2, 3; ValueError naming the field for an unusable message."""
+        names = tuple(names)
         if names != self._names:
-            missing = [n for n in self.joint_names if n not in names]
-            if missing:
-                raise ValueError(f"joint_states lacks {', '.join(missing)} (has: {', '.join(names) or 'no names'})")
-            self._names, self._indices = names, [names.index(n) for n in self.joint_names]
-        if len(msg.velocity) != len(names):
-            raise ValueError(f'joint_states has {len(msg.velocity)} velocities for {len(names)} joints')
-        rates = np.array([msg.velocity[i] for i in self._indices], dtype=float)
-        if not np.all(np.isfinite(rates)):
-            raise ValueError(f'joint_states wheel velocities {rates.tolist()} contain NaN or Inf')
+            self._indices = self._index(names)
+            self._names = names
+        if len(velocity) != len(names):
+            raise ValueError(f'joint_states has {len(velocity)} velocities for {len(names)} joints')
+        i, j, k = self._indices
+        rates = (velocity[i], velocity[j], velocity[k])
+        limit = self.max_rate
+        for name, rate in zip(self.joint_names, rates):
+            if not -limit <= rate <= limit:  # also NaN
+                raise ValueError(f'joint_states velocity of {name} = {rate!r} rad/s is beyond max_joint_rate '
+                                 f'= {limit:g} rad/s' if math.isfinite(rate)
+                                 else f'joint_states velocity of {name} is {rate!r} (NaN or Inf)')
         return rates
+
+    def _index(self, names: tuple[str, ...]) -> tuple[int, ...]:
+        missing = [n for n in self.joint_names if n not in names]
+        if missing:
+            raise ValueError(f"joint_states lacks {', '.join(missing)} (has: {', '.join(names) or 'no names'})")
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise ValueError(f"joint_states names {', '.join(twice)} more than once")
+        return tuple(names.index(n) for n in self.joint_names)
+
+
+class _Quaternion(NamedTuple):
+    x: float
+    y: float
+    z: float
+    w: float
+
+
+def odometry_yaw(orientation: Sequence[float]) -> float:
+    """Yaw (rad) of the odom orientation (x, y, z, w); ValueError unless it is a finite unit quaternion."""
+    q = _Quaternion(*orientation)
+    norm = math.fsum(v * v for v in q) if all_finite(q) else math.nan
+    if not abs(norm - 1.0) < _UNIT_TOLERANCE:  # also NaN, Inf and overflow
+        raise ValueError(f'odom pose.pose.orientation {tuple(q)} is not a unit quaternion')
+    return quaternion_to_yaw(q)
 
 
 def planar_twist(twist) -> tuple[float, float, float]:

@@ -201,7 +201,7 @@ def test_missing_and_stale_joint_states_stop_the_torque_output(test_node, contro
     torques = Collector()
     test_node.create_subscription(WheelTorqueCommand, 'wheel_torque_cmd', torques, 100)
     joints = test_node.create_publisher(JointState, 'joint_states', 10)
-    assert output_waiter(process, 'no joint_states on /joint_states: no torque output'), process.output()
+    assert output_waiter(process, 'no joint_states: no torque output'), process.output()
     assert spin_until(test_node, lambda: test_node.count_subscribers('joint_states') > 0)
     assert len(torques) == 0
     state = JointState(name=['wheel_1_joint', 'wheel_2_joint', 'wheel_3_joint'], position=[0.0] * 3,

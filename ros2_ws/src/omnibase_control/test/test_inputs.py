@@ -5,34 +5,49 @@ import math
 
 import pytest
 
-sensor_msgs = pytest.importorskip('sensor_msgs.msg')
+pytest.importorskip('geometry_msgs.msg')
 from geometry_msgs.msg import Twist, Vector3  # noqa: E402
 
-from omnibase_control.inputs import TWIST, TWIST_STAMPED, JointStateReader, choose_cmd_vel_type, planar_twist  # noqa: E402
+from omnibase_control.inputs import (TWIST, TWIST_STAMPED, JointStateReader, choose_cmd_vel_type,  # noqa: E402
+                                     odometry_yaw, planar_twist)
 from omnibase_control.throttle import Throttle  # noqa: E402
 
 NAMES = ['r1_wheel_1_joint', 'r1_wheel_2_joint', 'r1_wheel_3_joint']
 
 
-def joint_state(names, velocity):
-    return sensor_msgs.JointState(name=names, position=[0.0] * len(names), velocity=velocity)
-
-
 def test_wheel_rates_follow_the_names_not_the_order() -> None:
-    reader = JointStateReader(NAMES)
-    msg = joint_state(['caster', NAMES[2], NAMES[0], NAMES[1]], [9.0, 3.0, 1.0, 2.0])
-    assert reader.wheel_rates(msg).tolist() == [1.0, 2.0, 3.0]
-    assert reader.wheel_rates(joint_state(NAMES, [4.0, 5.0, 6.0])).tolist() == [4.0, 5.0, 6.0]
+    reader = JointStateReader(NAMES, 100.0)
+    assert reader.wheel_rates(['caster', NAMES[2], NAMES[0], NAMES[1]], [9.0, 3.0, 1.0, 2.0]) == (1.0, 2.0, 3.0)
+    assert reader.wheel_rates(NAMES, [4.0, 5.0, 6.0]) == (4.0, 5.0, 6.0)
+    assert reader.wheel_rates(NAMES, [-100.0, 0.0, 100.0]) == (-100.0, 0.0, 100.0)  # the bound itself is believed
 
 
 @pytest.mark.parametrize('names, velocity, words', [
     (NAMES[:2], [1.0, 2.0], 'lacks r1_wheel_3_joint'),
     (NAMES, [1.0, 2.0], '2 velocities for 3 joints'),
-    (NAMES, [1.0, math.nan, 2.0], 'NaN or Inf'),
-], ids=['missing-joint', 'short-velocity', 'nan'])
+    (NAMES, [1.0, 2.0, 3.0, 4.0], '4 velocities for 3 joints'),
+    (NAMES + [NAMES[1]], [1.0, 2.0, 3.0, 4.0], 'names r1_wheel_2_joint more than once'),
+    (NAMES, [1.0, math.nan, 2.0], 'r1_wheel_2_joint is nan'),
+    (NAMES, [1.0, 2.0, -math.inf], 'r1_wheel_3_joint is -inf'),
+    (NAMES, [1e308, 2.0, 3.0], 'r1_wheel_1_joint = 1e[+]308 rad/s is beyond max_joint_rate = 100'),
+    (NAMES, [1.0, 100.5, 3.0], 'r1_wheel_2_joint = 100.5 rad/s is beyond max_joint_rate'),
+], ids=['missing-joint', 'short-velocity', 'long-velocity', 'duplicate-name', 'nan', 'inf', 'huge', 'just-beyond'])
 def test_unusable_joint_states_are_named(names, velocity, words) -> None:
     with pytest.raises(ValueError, match=words):
-        JointStateReader(NAMES).wheel_rates(joint_state(names, velocity))
+        JointStateReader(NAMES, 100.0).wheel_rates(names, velocity)
+
+
+@pytest.mark.parametrize('quaternion', [(0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1e308, 1e308), (0.0, 0.0, 3.4e38, 1.0),
+                                        (math.nan, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.1), (5e-324, 0.0, 0.0, 0.5)],
+                         ids=['zero', 'overflow', 'huge', 'nan', 'long', 'denormal-short'])
+def test_odometry_yaw_refuses_what_is_not_a_unit_quaternion(quaternion) -> None:
+    with pytest.raises(ValueError, match='pose.pose.orientation .* is not a unit quaternion'):
+        odometry_yaw(quaternion)
+
+
+def test_odometry_yaw_of_a_unit_quaternion() -> None:
+    yaw = 2.5
+    assert odometry_yaw((0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))) == pytest.approx(yaw, abs=1e-15)
 
 
 def test_planar_twist_takes_x_y_and_yaw() -> None:

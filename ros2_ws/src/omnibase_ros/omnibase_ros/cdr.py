@@ -15,10 +15,14 @@ from __future__ import annotations
 
 import struct
 
-__all__ = ['ENCAPSULATION', 'CdrLayout']
+__all__ = ['ENCAPSULATION', 'CdrError', 'CdrLayout', 'CdrReader']
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
 """CDR_LE: plain CDR, little endian, no options."""
+
+
+class CdrError(ValueError):
+    """Bytes that are not the plain little-endian CDR of the expected message (truncated, garbage)."""
 
 
 class CdrLayout:
@@ -62,3 +66,70 @@ class CdrLayout:
     def build(self) -> struct.Struct:
         """The struct of the message laid out so far."""
         return struct.Struct(''.join(self._codes))
+
+
+_U32 = struct.Struct('<I')
+_STAMP = struct.Struct('<iI')
+
+
+class CdrReader:
+    """Reads the fields of one little-endian plain CDR message in order, bounds-checked.
+
+    Every method raises :class:`CdrError` naming the field when the bytes end early or a count or
+    length cannot be right; nothing else escapes.  ``offset`` counts from the start of ``data``
+    (the body starts after the 4-byte encapsulation header).
+    """
+
+    def __init__(self, data: bytes) -> None:
+        if len(data) < 4 or data[:2] != ENCAPSULATION[:2]:
+            raise CdrError(f'not little-endian plain CDR (header {bytes(data[:4]).hex() or "missing"})')
+        self.data = data
+        self.offset = 4
+
+    def _align(self, size: int) -> None:
+        self.offset += -(self.offset - 4) % size
+
+    def unpack(self, layout: struct.Struct, field: str, align: int) -> tuple:
+        """The values of the fixed-size ``layout`` (little-endian codes) aligned to ``align`` bytes."""
+        self._align(align)
+        end = self.offset + layout.size
+        if end > len(self.data):
+            raise CdrError(f'{field}: the message ends after {len(self.data)} bytes')
+        values = layout.unpack_from(self.data, self.offset)
+        self.offset = end
+        return values
+
+    def stamp_ns(self, field: str = 'header.stamp') -> int:
+        """A builtin_interfaces/Time in nanoseconds."""
+        sec, nanosec = self.unpack(_STAMP, field, 4)
+        if nanosec >= 1_000_000_000:
+            raise CdrError(f'{field}: nanosec {nanosec} is not below 1e9')
+        return sec * 1_000_000_000 + nanosec
+
+    def count(self, field: str, element_size: int) -> int:
+        """The uint32 count of a sequence, checked against the bytes left."""
+        (count,) = self.unpack(_U32, field, 4)
+        if count * element_size > len(self.data) - self.offset:
+            raise CdrError(f'{field}: {count} elements do not fit in the {len(self.data)} bytes of the message')
+        return count
+
+    def string(self, field: str) -> str:
+        """A string (uint32 length with the NUL, the bytes, the NUL)."""
+        length = self.count(field, 1)
+        start, end = self.offset, self.offset + length
+        if length == 0 or self.data[end - 1] != 0:
+            raise CdrError(f'{field}: the string is not NUL-terminated')
+        self.offset = end
+        try:
+            return bytes(self.data[start:end - 1]).decode()
+        except UnicodeDecodeError:
+            raise CdrError(f'{field}: the string is not UTF-8') from None
+
+    def strings(self, field: str) -> tuple[str, ...]:
+        """A sequence of strings."""
+        return tuple(self.string(f'{field}[{i}]') for i in range(self.count(field, 4)))
+
+    def doubles(self, field: str) -> tuple[float, ...]:
+        """A sequence of float64."""
+        count = self.count(field, 8)
+        return self.unpack(struct.Struct(f'<{count}d'), field, 8) if count else ()

@@ -3,7 +3,8 @@
 Each :class:`ParameterSpec` carries type, default, description, range and whether it may change
 at run time.  :func:`declare_parameters` declares them all with descriptors, refuses invalid start
 values with a message naming the parameter, and installs a set-parameters callback that refuses
-invalid run-time changes with a reason (the node keeps its old value).
+invalid run-time changes with a reason (the node keeps its old value); an optional whole-change
+check sees every value after a change before it is accepted.
 """
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 Validator = Callable[[Any], 'str | None']
+WholeCheck = Callable[[Mapping[str, Any]], 'str | None']
 
 _TYPES = {
     float: ParameterType.PARAMETER_DOUBLE,
@@ -118,12 +120,17 @@ def _is_number(value: Any) -> bool:
 
 
 def declare_parameters(node: Node, specs: Sequence[ParameterSpec],
-                       on_change: Callable[[Mapping[str, Any]], None] | None = None) -> dict[str, Any]:
+                       on_change: Callable[[Mapping[str, Any]], None] | None = None,
+                       check_change: WholeCheck | None = None) -> dict[str, Any]:
     """Declare ``specs`` on ``node``; return their validated start values by name.
 
     Raises ParameterValueError naming the first invalid start value.  At run time, a change that
-    fails validation is refused with the reason; accepted changes are passed to ``on_change`` as
-    ``{name: coerced value}`` after they are set.
+    fails validation is refused with the reason: each value against its spec, then, when
+    ``check_change`` is given, the values after the whole change (``check_change(values)``
+    returns a reason string to refuse it, or None).  Accepted changes update the returned dict
+    and are passed to ``on_change`` as ``{name: coerced value}`` after they are set.  Neither
+    callback raises out to rclpy: an exception refuses the change (``check_change``) or is
+    logged as an error (``on_change``).
     """
     by_name = {spec.name: spec for spec in specs}
     values = {}
@@ -133,21 +140,38 @@ def declare_parameters(node: Node, specs: Sequence[ParameterSpec],
         except (InvalidParameterValueException, InvalidParameterTypeException) as error:
             raise ParameterValueError(f'{spec.name}: {error}') from None  # rclpy's own range/type check
         values[spec.name] = spec.coerce(declared.value)
-    node.add_on_set_parameters_callback(lambda params: _validate(by_name, params))
-    if on_change is not None:
-        node.add_post_set_parameters_callback(
-            lambda params: on_change({p.name: by_name[p.name].coerce(p.value) for p in params
-                                      if p.name in by_name}))
+    node.add_on_set_parameters_callback(lambda params: _validate(by_name, values, params, check_change))
+
+    def applied(params: Iterable[Parameter]) -> None:
+        changes = {p.name: by_name[p.name].coerce(p.value) for p in params if p.name in by_name}
+        values.update(changes)
+        if on_change is None:
+            return
+        try:
+            on_change(changes)
+        except Exception as error:  # noqa: BLE001 - a parameter callback must not take the node down
+            node.get_logger().error(f'applying {", ".join(changes)} failed: {type(error).__name__}: {error}')
+
+    node.add_post_set_parameters_callback(applied)
     return values
 
 
-def _validate(specs: Mapping[str, ParameterSpec], params: Iterable[Parameter]) -> SetParametersResult:
+def _validate(specs: Mapping[str, ParameterSpec], values: Mapping[str, Any], params: Iterable[Parameter],
+              check_change: WholeCheck | None) -> SetParametersResult:
+    changes = {}
     for param in params:
         spec = specs.get(param.name)
         if spec is None:
             continue
         try:
-            spec.coerce(param.value)
+            changes[param.name] = spec.coerce(param.value)
         except ParameterValueError as error:
             return SetParametersResult(successful=False, reason=str(error))
+    if check_change is not None and changes:
+        try:
+            reason = check_change({**values, **changes})
+        except Exception as error:  # noqa: BLE001 - refuse what cannot be checked, never raise
+            reason = f'{", ".join(changes)}: the check failed ({type(error).__name__}: {error})'
+        if reason:
+            return SetParametersResult(successful=False, reason=reason)
     return SetParametersResult(successful=True)
