@@ -2,19 +2,24 @@
 
     source env.sh && python benchmarks/controller_benchmark.py [--samples 300] [--seconds 10]
 
+Transport: a same-run ping-pong of a JointState between this process and an echo process (raw
+bytes both ways); half its median round trip is the one-way transport time the latency target adds.
+
 Latency, both through two DDS hops between processes on this machine:
 
-1. cmd_vel -> torque: the controller on its 200 Hz timer (wall clock), joint states at 200 Hz from
-   this process, acceleration limits off. Each sample publishes a Twist with a new vx and waits for
-   the first controller_state whose command carries it (the node publishes that state right after
-   the torque command of the same period). Expect about half a control period plus transport.
+1. cmd_vel -> torque: joint states at 200 Hz (stamped with the wall clock) from this process, the
+   controller stepping on each, acceleration limits off. Each sample publishes a Twist with a new
+   vx and waits for the first controller_state whose command carries it (published right after
+   the torque command of the same step). Target: half a period (2.5 ms) plus one one-way transport.
 2. joint state -> torque: the controller in lockstep; each sample publishes a JointState stamped t
    and waits for the WheelTorqueCommand stamped t (round trip through DDS and the PID step).
 
-CPU: for each rate the controller runs on its timer while this process feeds joint states at the
-same rate and a Twist at 20 Hz; the node's user + system CPU time over the window (from /proc)
-divided by the window is its share of one core; the achieved rate counts the controller_state
-messages received. The step cost is WheelController.step alone, without ROS.
+CPU: for each rate the installed simulator runs free at real time with its state at that rate, the
+controller (control_rate the same, both on sim time) steps on its states, and this process sends a
+Twist at 20 Hz; the controller's user + system CPU time over the window (from /proc) divided by the
+window is its share of one core; the achieved rate counts the controller_state messages received.
+Targets: 200 Hz at most 15 % of one core; 1 kHz at least 990 controller_state/s. The step cost is
+WheelController.step alone, without ROS.
 
 The machine has 2 cores shared with other work: the figures vary with the load (printed).
 """
@@ -26,6 +31,9 @@ import random
 import statistics
 import time
 from pathlib import Path
+
+import subprocess
+import sys
 
 import numpy as np
 import rclpy
@@ -51,14 +59,55 @@ def percentiles(samples: list[float]) -> str:
     return f'median {1e3 * statistics.median(ordered):.2f} ms, p99 {1e3 * p99:.2f} ms (n = {len(ordered)})'
 
 
+ECHO = """
+import rclpy
+from sensor_msgs.msg import JointState
+rclpy.init()
+node = rclpy.create_node('controller_benchmark_echo')
+pong = node.create_publisher(JointState, 'pong', 10)
+node.create_subscription(JointState, 'ping', pong.publish, 10, raw=True)
+try:
+    rclpy.spin(node)
+except KeyboardInterrupt:
+    pass
+"""
+
+
+def transport_round_trips(node, samples: int) -> list[float]:
+    """Round trips (s) of a JointState to an echo process and back."""
+    answers: list[float] = []
+    node.create_subscription(JointState, 'pong', lambda data: answers.append(time.perf_counter()), 10, raw=True)
+    ping = node.create_publisher(JointState, 'ping', 10)
+    echo = subprocess.Popen([sys.executable, '-c', ECHO], start_new_session=True)
+    try:
+        assert spin_until(node, lambda: ping.get_subscription_count() > 0 and node.count_publishers('pong') > 0, 30.0)
+        msg = JointState(name=JOINTS, position=[0.0] * 3, velocity=[0.1, -0.2, 0.1], effort=[0.0] * 3)
+        trips = []
+        for k in range(samples + 20):
+            seen = len(answers)
+            sent = time.perf_counter()
+            ping.publish(msg)
+            if spin_until(node, lambda: len(answers) > seen, 2.0) and k >= 20:
+                trips.append(answers[seen] - sent)
+        return trips
+    finally:
+        os.killpg(echo.pid, 2)
+        echo.wait(10)
+
+
 def command_latency(node, samples: int) -> list[float]:
     states: list[tuple[float, float]] = []
     node.create_subscription(ControllerState, 'controller_state',
                              lambda m: states.append((time.perf_counter(), m.command.linear.x)), 100)
     cmd = node.create_publisher(Twist, 'cmd_vel', 10)
     joints = node.create_publisher(JointState, 'joint_states', 10)
-    rest = JointState(name=JOINTS, position=[0.0] * 3, velocity=[0.0] * 3)
-    node.create_timer(0.005, lambda: joints.publish(rest))
+
+    def publish_state() -> None:
+        rest = JointState(name=JOINTS, position=[0.0] * 3, velocity=[0.0] * 3)
+        rest.header.stamp = node.get_clock().now().to_msg()
+        joints.publish(rest)
+
+    node.create_timer(0.005, publish_state)
     with NodeProcess('omnibase_control', 'controller', params={
             'cmd_vel_type': 'twist', 'max_linear_acceleration': '.inf', 'max_angular_acceleration': '.inf'}):
         assert spin_until(node, lambda: node.count_subscribers('cmd_vel') > 0 and len(states) > 20, 30.0)
@@ -100,26 +149,27 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / TICKS_PER_SECOND
 
 
-def node_share(rate: float, seconds: float) -> tuple[float, float]:
-    """(CPU share of one core, achieved controller rate in Hz) at ``rate``."""
+def node_share(rate: float, seconds: float) -> tuple[float, float, float]:
+    """(CPU share of one core, controller_state/s, joint_states/s) at ``rate`` beside the free-running simulator."""
     node = rclpy.create_node(f'controller_cpu_benchmark_{int(rate)}')
-    states = []
-    node.create_subscription(ControllerState, 'controller_state', states.append, 1000)
-    joints = node.create_publisher(JointState, 'joint_states', 10)
+    states, joints = [], []
+    node.create_subscription(ControllerState, 'controller_state', states.append, 1000, raw=True)
+    node.create_subscription(JointState, 'joint_states', joints.append, 1000, raw=True)
     cmd = node.create_publisher(Twist, 'cmd_vel', 10)
-    state = JointState(name=JOINTS, position=[0.0] * 3, velocity=[0.1, -0.2, 0.1])
-    node.create_timer(1.0 / rate, lambda: joints.publish(state))
     node.create_timer(0.05, lambda: cmd.publish(Twist(linear=Vector3(x=0.2), angular=Vector3(z=0.3))))
     try:
-        with NodeProcess('omnibase_control', 'controller', params={'control_rate': rate, 'cmd_vel_type': 'twist'}) as proc:
+        with NodeProcess('omnibase_sim', 'simulator', params={'publish_rate': int(rate)}), \
+                NodeProcess('omnibase_control', 'controller', params={
+                    'control_rate': rate, 'cmd_vel_type': 'twist', 'use_sim_time': True}) as proc:
             spin_until(node, lambda: len(states) >= 50, 30.0)
             spin_until(node, lambda: False, 1.0)  # warm up
-            cpu0, wall0, count0 = cpu_seconds(proc.process.pid), time.monotonic(), len(states)
+            cpu0, wall0, count0, joints0 = cpu_seconds(proc.process.pid), time.monotonic(), len(states), len(joints)
             spin_until(node, lambda: False, seconds)
-            cpu1, wall1, count1 = cpu_seconds(proc.process.pid), time.monotonic(), len(states)
+            cpu1, wall1, count1, joints1 = cpu_seconds(proc.process.pid), time.monotonic(), len(states), len(joints)
     finally:
         node.destroy_node()
-    return (cpu1 - cpu0) / (wall1 - wall0), (count1 - count0) / (wall1 - wall0)
+    window = wall1 - wall0
+    return (cpu1 - cpu0) / window, (count1 - count0) / window, (joints1 - joints0) / window
 
 
 def step_cost(steps: int = 5000) -> float:
@@ -148,16 +198,25 @@ def main() -> None:
     print(f'one control step (WheelController, no ROS): {1e6 * step_cost():.0f} us')
     rclpy.init()
     try:
+        node = rclpy.create_node('controller_benchmark_transport')
+        trips = transport_round_trips(node, args.samples)
+        print(f'transport ping-pong (JointState, round trip):           {percentiles(trips)}; '
+              f'one way {1e3 * statistics.median(trips) / 2:.2f} ms')
+        node.destroy_node()
         node = rclpy.create_node('controller_benchmark_command')
-        print(f'cmd_vel -> first torque command reflecting it (200 Hz timer): {percentiles(command_latency(node, args.samples))}')
+        latency = command_latency(node, args.samples)
+        target = 2.5e-3 + statistics.median(trips) / 2
+        print(f'cmd_vel -> first torque command reflecting it (200 Hz):   {percentiles(latency)}; target median '
+              f'<= {1e3 * target:.2f} ms: {"met" if statistics.median(latency) <= target else "NOT met"}')
         node.destroy_node()
         node = rclpy.create_node('controller_benchmark_lockstep')
         print(f'joint state -> its torque command (lockstep):                 {percentiles(joint_state_latency(node, args.samples))}')
         node.destroy_node()
         for rate in (200.0, 1000.0):
-            share, achieved = node_share(rate, args.seconds)
-            print(f'controller node at {rate:6.0f} Hz: {100 * share:5.1f} % of one core, '
-                  f'{achieved:6.1f} controller_state/s received')
+            share, achieved, fed = node_share(rate, args.seconds)
+            print(f'controller node at {rate:6.0f} Hz beside the simulator: {100 * share:5.1f} % of one core, '
+                  f'{achieved:6.1f} controller_state/s received for {fed:6.1f} joint_states/s '
+                  f'(load average {os.getloadavg()[0]:.1f})')
     finally:
         rclpy.try_shutdown()
     print(f'load average: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores')

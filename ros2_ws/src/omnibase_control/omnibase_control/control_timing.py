@@ -13,10 +13,13 @@ Free running (``lockstep`` false):
   node clock, with one warning;
 - a state with the stamp of the previous one is a duplicate and ignored; an older one means the
   time went back (a restarted simulator): the controller is reset;
+- a state stamped more than ``state_timeout`` before the node clock, while the previous one was
+  not, is stale (the backlog of a process that was stopped): skipped, at most ``backlog`` in a row
+  (the subscription depth, so a clock that jumped is followed after that many);
 - after a gap longer than ``state_timeout`` (the controller or the simulator was stopped) the
   step uses the nominal ``period`` instead of the gap: nothing is integrated over the gap, the
   PID and the limited command continue from where they were (no torque the tracking error does
-  not call for). The stale backlog is discarded by the transport (subscription depth 1);
+  not call for);
 - :meth:`poll` (a wall-clock timer) stops the output with one zero torque (``stop``) when no state
   arrived for ``state_timeout`` on the node clock; after the node itself was stopped for longer
   than that (its polls did not run) it waits one more ``state_timeout`` for the states that
@@ -55,8 +58,10 @@ class ControlTiming:
     period : float
         Nominal control period (s): dt of the first step and of the step after a gap.
     state_timeout : float
-        Free running: silence (s, node clock) after which the output stops, and the longest
-        stamp gap taken as dt.
+        Free running: silence (s, node clock) after which the output stops, the longest stamp
+        gap taken as dt, and the age beyond which a state is stale.
+    backlog : int
+        Free running: the most stale states skipped in a row.
     lockstep_timeout : float
         Lockstep: wall time (s) an answer waits for ``missing`` to be empty.
     monotonic : callable
@@ -77,7 +82,7 @@ class ControlTiming:
         ``info(message)``.
     """
 
-    def __init__(self, *, lockstep: bool, period: float, state_timeout: float, lockstep_timeout: float,
+    def __init__(self, *, lockstep: bool, period: float, state_timeout: float, backlog: int, lockstep_timeout: float,
                  monotonic: Callable[[], float], control: Callable[[Rates, int, int, float], None],
                  stop: Callable[[], None], reset: Callable[[], None], repeat: Callable[[], None],
                  missing: Callable[[int], list[str]], warn: Callable[[str | None, str], object],
@@ -85,6 +90,7 @@ class ControlTiming:
         self.lockstep = lockstep
         self.period = period
         self.state_timeout = state_timeout
+        self.backlog = backlog
         self.lockstep_timeout = lockstep_timeout
         self._monotonic = monotonic
         self._control, self._stop, self._reset, self._repeat = control, stop, reset, repeat
@@ -94,6 +100,8 @@ class ControlTiming:
         self._last_poll: float | None = None
         self._grace_until: float | None = None
         self.output_on = False
+        self._fresh = False  # the latest state taken was stamped within state_timeout of the node clock
+        self._skipped = 0  # stale states skipped in a row
         self._pending: _Pending | None = None
         self._answered: int | None = None
 
@@ -111,6 +119,13 @@ class ControlTiming:
         if stamp_ns == 0:
             self._warn('zero stamp', 'joint_states stamped zero: taken as stamped at arrival')
             stamp_ns = now_ns
+        lag = (now_ns - stamp_ns) / _NS
+        if self._fresh and lag > self.state_timeout and self._skipped < self.backlog:
+            self._skipped += 1
+            self._warn('stale', f'joint_states stamped {lag:.3f} s before the node clock: stale, skipped')
+            return
+        self._skipped = 0
+        self._fresh = abs(lag) <= self.state_timeout
         previous = self._stamp
         if previous is not None and stamp_ns <= previous:
             if stamp_ns == previous:

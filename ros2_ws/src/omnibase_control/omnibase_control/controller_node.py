@@ -10,8 +10,8 @@ time (LOCKSTEP protocol), and every time the controller judges is the stamp of t
 state, so the loop is deterministic whatever the node clock. This class only wires them to topics.
 
 joint_states and odom are read, wheel_torque_cmd and controller_state written, as CDR bytes
-(:mod:`omnibase_control.controller_messages`); free running, joint_states and odom are subscribed
-with depth 1, so a backlog (after this process was stopped) is dropped for the newest state.
+(:mod:`omnibase_control.controller_messages`). Free running, the stale backlog of joint states
+after this process was stopped is skipped (see ControlTiming).
 
 Frames: a TwistStamped whose frame_id is ``odom`` or ``base_link`` (with ``frame_prefix``) is taken
 in that frame; a Twist, or an empty frame_id, in ``command_frame``.
@@ -66,6 +66,7 @@ _WATCHDOG_POLLS = 4  # free running: joint-state watchdog checks per joint_state
 _TYPES = {TWIST: Twist, TWIST_STAMPED: TwistStamped}
 _FIXED_TYPES = {'twist': TWIST, 'twist_stamped': TWIST_STAMPED}
 _ZERO = (0.0, 0.0, 0.0)
+_STATE_DEPTH = 100  # joint_states and odom history: bunched states are each taken; a longer backlog is lost
 
 
 class ControllerNode(Node):
@@ -91,16 +92,16 @@ class ControllerNode(Node):
         self._lockstep = v['lockstep']
         self._period = 1.0 / v['control_rate']
         self._timing = ControlTiming(
-            lockstep=self._lockstep, period=self._period, state_timeout=v['joint_state_timeout'],
+            lockstep=self._lockstep, period=self._period, state_timeout=v['joint_state_timeout'], backlog=_STATE_DEPTH,
             lockstep_timeout=v['lockstep_timeout'], monotonic=time.monotonic, control=self._control,
             stop=self._stop_output, reset=self._reset, repeat=self._repeat, missing=self._missing_for,
             warn=self._warn, info=self.get_logger().info)
 
         self._torque_pub = self.create_publisher(WheelTorqueCommand, 'wheel_torque_cmd', STREAM_DEPTH)
         self._state_pub = self.create_publisher(ControllerState, 'controller_state', STREAM_DEPTH)
-        depth = 10 if self._lockstep else 1  # free running: the newest state only, a backlog is stale
-        self._joint_sub = self.create_subscription(JointState, 'joint_states', self._on_joint_state, depth, raw=True)
-        self._odom_sub = self.create_subscription(Odometry, 'odom', self._on_odom, depth, raw=True)
+        self._joint_sub = self.create_subscription(JointState, 'joint_states', self._on_joint_state, _STATE_DEPTH,
+                                                   raw=True)
+        self._odom_sub = self.create_subscription(Odometry, 'odom', self._on_odom, _STATE_DEPTH, raw=True)
         self._cmd_topic = self.resolve_topic_name('cmd_vel')
         self._cmd_sub = None
         self._cmd_type: str | None = None

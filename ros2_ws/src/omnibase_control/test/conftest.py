@@ -213,3 +213,36 @@ def lockstep_plant(test_node, params):
 @pytest.fixture
 def output_waiter():
     return wait_for_output
+
+
+@pytest.fixture
+def controller():
+    """Start the installed controller with parameters; every one started is stopped after the test."""
+    from ros_harness import NodeProcess
+    started = []
+
+    def start(**params) -> NodeProcess:
+        process = NodeProcess('omnibase_control', 'controller', params=params)
+        started.append(process)
+        return process
+
+    yield start
+    for process in started:
+        process.stop()
+
+
+@pytest.fixture
+def set_parameters(test_node):
+    """``set_parameters(*parameters)``: the controller's SetParametersResult list for one request."""
+    from rcl_interfaces.srv import SetParameters
+    from ros_harness import call_until_answered
+
+    def call(*parameters):
+        client = test_node.create_client(SetParameters, '/controller/set_parameters')
+        assert client.wait_for_service(timeout_sec=20.0)
+        request = SetParameters.Request(parameters=[p.to_parameter_msg() for p in parameters])
+        response = call_until_answered(test_node, lambda: client.call_async(request))
+        assert response is not None, 'set_parameters did not answer'
+        test_node.destroy_client(client)
+        return response.results
+    return call

@@ -30,7 +30,7 @@ class Harness:
         self.events: list[str] = []
         self.missing: list[str] = []
         self.timing = ControlTiming(
-            lockstep=lockstep, period=PERIOD, state_timeout=TIMEOUT, lockstep_timeout=lockstep_timeout,
+            lockstep=lockstep, period=PERIOD, state_timeout=TIMEOUT, backlog=3, lockstep_timeout=lockstep_timeout,
             monotonic=lambda: self.wall, control=lambda rates, stamp, now, dt: self.steps.append((stamp, now, dt)),
             stop=lambda: self.events.append('stop'), reset=lambda: self.events.append('reset'),
             repeat=lambda: self.events.append('repeat'), missing=lambda stamp: list(self.missing),
@@ -79,6 +79,30 @@ def test_a_gap_is_not_integrated_over() -> None:
     assert h.dts() == pytest.approx([PERIOD, 0.005, PERIOD, 0.005], abs=1e-15)
     assert any('resumed after 1.500 s' in e for e in h.events)
     assert 'reset' not in h.events  # the PID and the limited command carry on
+
+
+def test_the_stale_backlog_after_a_stall_is_skipped() -> None:
+    h = Harness()
+    h.state(5)
+    h.state(10)
+    for stamp in (15, 20):  # the backlog, read 1.5 s late
+        h.state(stamp, 1515)
+    h.state(1515, 1516)
+    assert [s for s, _, _ in h.steps] == [5 * MS, 10 * MS, 1515 * MS]
+    assert h.dts()[-1] == PERIOD  # the gap is not integrated over
+    assert sum('stale, skipped' in e for e in h.events) == 2
+
+
+def test_stamps_on_another_clock_are_taken_after_the_backlog() -> None:
+    h = Harness()
+    for k in range(1, 4):
+        h.state(5 * k, 1_000_000 + 5 * k)  # a driver's clock far behind ours: never fresh, never skipped
+    assert len(h.steps) == 3
+    h = Harness()
+    h.state(5)
+    for k in range(2, 8):
+        h.state(5 * k, 60_000 + 5 * k)  # our clock jumped a minute: backlog = 3 skipped, then followed
+    assert [s for s, _, _ in h.steps] == [5 * MS, 25 * MS, 30 * MS, 35 * MS]
 
 
 def test_a_zero_stamp_is_taken_as_the_arrival() -> None:
@@ -163,11 +187,11 @@ def test_lockstep_missed_answer_times_out_and_a_newer_state_overtakes() -> None:
 def _closed_loop(params, settings, delivery_delay) -> np.ndarray:
     """Chassis twist error (vx, wz) over 2 s; states every 5 ms, delivered ``delivery_delay(k)`` ms late.
 
-    Physics at 1 kHz with the torque held; a state is delivered at its delivery tick, only the newest
-    of those due (depth 1); its answer applies from that tick on.
+    Physics at 1 kHz with the torque held; the states due at a tick are delivered together, in
+    order (bunched), and the answer to the last applies from that tick on; a delay of None drops it.
     """
     controller = WheelController(params, **settings)
-    timing = ControlTiming(lockstep=False, period=PERIOD, state_timeout=TIMEOUT, lockstep_timeout=2.0,
+    timing = ControlTiming(lockstep=False, period=PERIOD, state_timeout=TIMEOUT, backlog=10, lockstep_timeout=2.0,
                            monotonic=lambda: 0.0, control=lambda rates, stamp, now, dt: answers.append(
                                controller.step(rates, now, state[2], dt).pid.torque),
                            stop=lambda: None, reset=controller.reset, repeat=lambda: None,
@@ -187,14 +211,16 @@ def _closed_loop(params, settings, delivery_delay) -> np.ndarray:
             c, s = math.cos(state[2]), math.sin(state[2])
             chassis = (c * eta[0] + s * eta[1], -s * eta[0] + c * eta[1], eta[2])
             rates = tuple(float(v) for v in params_wheel_rates(params, chassis))
-            last_delivery = max(last_delivery, tick + delivery_delay(tick // 5))
-            queue.append((last_delivery, tick, rates))
+            delay = delivery_delay(tick // 5)
+            if delay is not None:
+                last_delivery = max(last_delivery, tick + delay)
+                queue.append((last_delivery, tick, rates))
             errors.append((chassis[0] - target[0], chassis[2] - target[2]))
         due = [item for item in queue if item[0] <= tick]
         if due:
             queue = [item for item in queue if item[0] > tick]
-            _, stamp_tick, rates = due[-1]
-            timing.on_state(stamp_tick * MS, rates, tick * MS)
+            for _, stamp_tick, rates in due:
+                timing.on_state(stamp_tick * MS, rates, tick * MS)
             torque = tuple(answers[-1])
         integrator.step(state, [0.0, 0.0, 0.0, *torque])
     return np.array(errors)
@@ -211,7 +237,7 @@ def test_irregular_delivery_tracks_as_the_regular_loop(params, default_settings)
     delays = [0 if rng.random() < 0.5 else rng.randint(1, 7) for _ in range(400)]
     drops = {k for k in range(400) if rng.random() < 0.2}
     regular = _closed_loop(params, default_settings, lambda k: 1)
-    irregular = _closed_loop(params, default_settings, lambda k: delays[k] + (5 if k in drops else 0))
+    irregular = _closed_loop(params, default_settings, lambda k: None if k in drops else delays[k])
     rms_regular = np.sqrt(np.mean(regular**2, axis=0))
     rms_irregular = np.sqrt(np.mean(irregular**2, axis=0))
     assert np.all(rms_irregular <= np.maximum(1.1 * rms_regular, rms_regular + 0.01)), (rms_regular, rms_irregular)

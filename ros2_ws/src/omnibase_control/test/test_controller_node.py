@@ -16,7 +16,6 @@ from numpy.testing import assert_allclose
 rclpy = pytest.importorskip('rclpy')
 from geometry_msgs.msg import Twist, TwistStamped  # noqa: E402
 from omnibase_msgs.msg import WheelTorqueCommand  # noqa: E402
-from rcl_interfaces.srv import SetParameters  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
@@ -24,7 +23,7 @@ from omnibase_control.commands import VelocityCommand  # noqa: E402
 from omnibase_control.wheel_controller import WheelController  # noqa: E402
 from omnibase_model import BaseParameters, chassis_to_wheel_rates  # noqa: E402
 from omnibase_ros.conversions import time_from_ns  # noqa: E402
-from ros_harness import Collector, NodeProcess, call_until_answered, spin_until  # noqa: E402
+from ros_harness import Collector, spin_until  # noqa: E402
 
 SECOND = 1_000_000_000
 
@@ -39,21 +38,6 @@ def stamped(t_ns: int, frame: str, velocity) -> TwistStamped:
     msg = TwistStamped(twist=twist(*velocity))
     msg.header.stamp, msg.header.frame_id = time_from_ns(t_ns), frame
     return msg
-
-
-@pytest.fixture
-def controller():
-    """Start the installed controller with parameters; every one started is stopped after the test."""
-    started = []
-
-    def start(**params) -> NodeProcess:
-        process = NodeProcess('omnibase_control', 'controller', params=params)
-        started.append(process)
-        return process
-
-    yield start
-    for process in started:
-        process.stop()
 
 
 def schedule(t_ns: int) -> VelocityCommand:
@@ -142,17 +126,8 @@ def test_stale_stamped_commands_are_dropped(test_node, controller, lockstep_plan
     assert_allclose(plant.last_controller_state().reference, chassis_to_wheel_rates(params, [0.3, 0.0, 0.0]))
 
 
-def set_parameters(node, *parameters: Parameter):
-    client = node.create_client(SetParameters, '/controller/set_parameters')
-    assert client.wait_for_service(timeout_sec=20.0)
-    request = SetParameters.Request(parameters=[p.to_parameter_msg() for p in parameters])
-    response = call_until_answered(node, lambda: client.call_async(request))
-    assert response is not None, 'set_parameters did not answer'
-    node.destroy_client(client)
-    return response.results
-
-
-def test_runtime_gain_change_is_validated_and_bumpless(test_node, controller, lockstep_plant, output_waiter) -> None:
+def test_runtime_gain_change_is_validated_and_bumpless(test_node, controller, lockstep_plant, output_waiter,
+                                                       set_parameters) -> None:
     friction = BaseParameters(wheel_friction=0.004)  # the integral then holds a steady torque
     process = controller(lockstep=True, cmd_vel_type='twist')
     publisher = test_node.create_publisher(Twist, 'cmd_vel', 10)
@@ -162,7 +137,7 @@ def test_runtime_gain_change_is_validated_and_bumpless(test_node, controller, lo
     plant.wait_for_controller()
     command = lambda t: publisher.publish(twist(0.3, 0.1, 0.5))  # noqa: E731
     plant.advance(600, on_clock=command)
-    refused = set_parameters(test_node, Parameter('ki', value=[8.0, -1.0, 8.0]), Parameter('kp', value=0.0),
+    refused = set_parameters(Parameter('ki', value=[8.0, -1.0, 8.0]), Parameter('kp', value=0.0),
                              Parameter('kd', value=[0.002, math.nan, 0.002]))
     assert [r.successful for r in refused] == [False] * 3
     assert 'ki' in refused[0].reason and 'out of range' in refused[0].reason
@@ -170,7 +145,7 @@ def test_runtime_gain_change_is_validated_and_bumpless(test_node, controller, lo
     before = plant.last_controller_state()
     integral_torque = 8.75 * np.array(before.error_integral)
     assert np.max(np.abs(integral_torque)) > 0.02
-    accepted = set_parameters(test_node, Parameter('ki', value=20.0), Parameter('kp', value=[1.4, 1.4, 1.4]))
+    accepted = set_parameters(Parameter('ki', value=20.0), Parameter('kp', value=[1.4, 1.4, 1.4]))
     assert all(r.successful for r in accepted)
     assert output_waiter(process, 'gains changed (bumpless)')
     plant.advance(1, on_clock=command)
