@@ -67,7 +67,7 @@ class ControlTiming:
     monotonic : callable
         Wall clock in seconds (``time.monotonic``; a fake one in tests).
     control : callable
-        ``control(rates, stamp_ns, now_ns, dt)`` runs one step and publishes it.
+        ``control(rates, stamp_ns, dt)`` runs one step for the state stamped ``stamp_ns`` and publishes it.
     stop : callable
         Publishes one zero torque command.
     reset : callable
@@ -83,7 +83,7 @@ class ControlTiming:
     """
 
     def __init__(self, *, lockstep: bool, period: float, state_timeout: float, backlog: int, lockstep_timeout: float,
-                 monotonic: Callable[[], float], control: Callable[[Rates, int, int, float], None],
+                 monotonic: Callable[[], float], control: Callable[[Rates, int, float], None],
                  stop: Callable[[], None], reset: Callable[[], None], repeat: Callable[[], None],
                  missing: Callable[[int], list[str]], warn: Callable[[str | None, str], object],
                  info: Callable[[str], object]) -> None:
@@ -141,7 +141,7 @@ class ControlTiming:
         if not self.output_on:
             self.output_on = True
             self._info('joint_states received: torque output on')
-        self._control(rates, stamp_ns, now_ns, self.period if gap is None else gap)
+        self._control(rates, stamp_ns, self.period if gap is None else gap)
 
     def poll(self, now_ns: int) -> None:
         """Wall-clock tick: lockstep answers that timed out; free running, the joint-state watchdog."""
@@ -202,4 +202,4 @@ class ControlTiming:
         stamp = pending.stamp_ns
         dt = (stamp - previous) * 1e-9 if previous is not None and stamp > previous else self.period
         self._answered = stamp
-        self._control(pending.rates, stamp, stamp, dt)
+        self._control(pending.rates, stamp, dt)

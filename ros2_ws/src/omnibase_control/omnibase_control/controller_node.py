@@ -6,8 +6,9 @@ of the joint state it answers, and ``controller_state``. The work per period is
 :class:`omnibase_control.wheel_controller.WheelController`; when it steps, and with which dt, is
 :class:`omnibase_control.control_timing.ControlTiming`: once per joint state, dt from the state
 stamps; with ``lockstep: true`` each answer also waits for the odom and the stamped command of its
-time (LOCKSTEP protocol), and every time the controller judges is the stamp of the latest joint
-state, so the loop is deterministic whatever the node clock. This class only wires them to topics.
+time (LOCKSTEP protocol). Command ages (and the stamp given to an unstamped command) are judged
+on the node clock, in lockstep on the stamp of the latest joint state, so that the lockstep loop
+is deterministic whatever the node clock. This class only wires them to topics.
 
 joint_states and odom are read, wheel_torque_cmd and controller_state written, as CDR bytes
 (:mod:`omnibase_control.controller_messages`). Free running, the stale backlog of joint states
@@ -258,8 +259,8 @@ class ControllerNode(Node):
 
     # ------------------------------------------------------------------ output
 
-    def _control(self, rates: Sequence[float], stamp: int, now: int, dt: float) -> None:
-        step = self._core.step(rates, now, self._phi, dt)
+    def _control(self, rates: Sequence[float], stamp: int, dt: float) -> None:
+        step = self._core.step(rates, self._now_ns(), self._phi, dt)
         pid = step.pid
         if not (all_finite(pid.torque) and math.isfinite(step.lyapunov)):
             self.get_logger().error(f'the step at {stamp * 1e-9:.3f} s gave torques {list(pid.torque)}: '

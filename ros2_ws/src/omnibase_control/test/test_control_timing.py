@@ -26,12 +26,12 @@ class Harness:
 
     def __init__(self, lockstep: bool = False, lockstep_timeout: float = 2.0) -> None:
         self.wall = 100.0
-        self.steps: list[tuple[int, int, float]] = []  # (stamp, now, dt)
+        self.steps: list[tuple[int, float]] = []  # (stamp, dt)
         self.events: list[str] = []
         self.missing: list[str] = []
         self.timing = ControlTiming(
             lockstep=lockstep, period=PERIOD, state_timeout=TIMEOUT, backlog=3, lockstep_timeout=lockstep_timeout,
-            monotonic=lambda: self.wall, control=lambda rates, stamp, now, dt: self.steps.append((stamp, now, dt)),
+            monotonic=lambda: self.wall, control=lambda rates, stamp, dt: self.steps.append((stamp, dt)),
             stop=lambda: self.events.append('stop'), reset=lambda: self.events.append('reset'),
             repeat=lambda: self.events.append('repeat'), missing=lambda stamp: list(self.missing),
             warn=lambda key, text: self.events.append(f'warn {text}'), info=lambda text: self.events.append(f'info {text}'))
@@ -41,7 +41,7 @@ class Harness:
         self.timing.on_state(round(stamp_ms * MS), (0.0, 0.0, 0.0), round(now * MS))
 
     def dts(self) -> list[float]:
-        return [dt for _, _, dt in self.steps]
+        return [dt for _, dt in self.steps]
 
 
 def test_dt_comes_from_the_stamps_not_from_the_arrival() -> None:
@@ -50,7 +50,7 @@ def test_dt_comes_from_the_stamps_not_from_the_arrival() -> None:
     for k in range(1, 51):
         h.state(5.0 * k, 5.0 * k + rng.uniform(0.0, 30.0))  # jittered arrival
     assert h.dts() == [PERIOD] + [pytest.approx(PERIOD, abs=1e-15)] * 49
-    assert [now for _, now, _ in h.steps] != [stamp for stamp, _, _ in h.steps]  # now is the arrival
+    assert [stamp for stamp, _ in h.steps] == [5 * k * MS for k in range(1, 51)]  # at the stamps, not the arrival
 
 
 def test_dropped_and_bunched_states_give_the_elapsed_stamp_time() -> None:
@@ -88,7 +88,7 @@ def test_the_stale_backlog_after_a_stall_is_skipped() -> None:
     for stamp in (15, 20):  # the backlog, read 1.5 s late
         h.state(stamp, 1515)
     h.state(1515, 1516)
-    assert [s for s, _, _ in h.steps] == [5 * MS, 10 * MS, 1515 * MS]
+    assert [s for s, _ in h.steps] == [5 * MS, 10 * MS, 1515 * MS]
     assert h.dts()[-1] == PERIOD  # the gap is not integrated over
     assert sum('stale, skipped' in e for e in h.events) == 2
 
@@ -102,14 +102,14 @@ def test_stamps_on_another_clock_are_taken_after_the_backlog() -> None:
     h.state(5)
     for k in range(2, 8):
         h.state(5 * k, 60_000 + 5 * k)  # our clock jumped a minute: backlog = 3 skipped, then followed
-    assert [s for s, _, _ in h.steps] == [5 * MS, 25 * MS, 30 * MS, 35 * MS]
+    assert [s for s, _ in h.steps] == [5 * MS, 25 * MS, 30 * MS, 35 * MS]
 
 
 def test_a_zero_stamp_is_taken_as_the_arrival() -> None:
     h = Harness()
     h.state(0, 1000)
     h.state(0, 1005)
-    assert [stamp for stamp, _, _ in h.steps] == [1000 * MS, 1005 * MS]
+    assert [stamp for stamp, _ in h.steps] == [1000 * MS, 1005 * MS]
     assert h.dts() == pytest.approx([PERIOD, 0.005], abs=1e-15)
     assert sum('stamped zero' in e for e in h.events) == 2  # throttled per key by the node
 
@@ -158,11 +158,11 @@ def test_lockstep_start_up_race_waits_for_the_command_then_answers() -> None:
     assert h.steps == []
     h.missing = []
     h.timing.try_answer()  # the command arrived
-    assert h.steps == [(0, 0, PERIOD)]
+    assert h.steps == [(0, PERIOD)]
     h.state(0)  # the same state again: the same answer
     assert h.events == ['repeat']
     h.state(5)
-    assert h.steps[-1] == (5 * MS, 5 * MS, pytest.approx(0.005))
+    assert h.steps[-1] == (5 * MS, pytest.approx(0.005))
 
 
 def test_lockstep_missed_answer_times_out_and_a_newer_state_overtakes() -> None:
@@ -174,10 +174,10 @@ def test_lockstep_missed_answer_times_out_and_a_newer_state_overtakes() -> None:
     assert h.steps == []
     h.wall += 0.2
     h.timing.poll(0)
-    assert h.steps == [(0, 0, PERIOD)] and 'lockstep: answering the joint state of 0.000 s without its odom' in h.events[-1]
+    assert h.steps == [(0, PERIOD)] and 'lockstep: answering the joint state of 0.000 s without its odom' in h.events[-1]
     h.state(5)
     h.state(10)  # overtakes the state of 5 ms: that one is answered first
-    assert [s for s, _, _ in h.steps] == [0, 5 * MS] and 'newer joint state' in h.events[-1]
+    assert [s for s, _ in h.steps] == [0, 5 * MS] and 'newer joint state' in h.events[-1]
     h.state(3)  # time went back
     assert 'reset' in h.events
 
@@ -192,8 +192,8 @@ def _closed_loop(params, settings, delivery_delay) -> np.ndarray:
     """
     controller = WheelController(params, **settings)
     timing = ControlTiming(lockstep=False, period=PERIOD, state_timeout=TIMEOUT, backlog=10, lockstep_timeout=2.0,
-                           monotonic=lambda: 0.0, control=lambda rates, stamp, now, dt: answers.append(
-                               controller.step(rates, now, state[2], dt).pid.torque),
+                           monotonic=lambda: 0.0, control=lambda rates, stamp, dt: answers.append(
+                               controller.step(rates, stamp, state[2], dt).pid.torque),
                            stop=lambda: None, reset=controller.reset, repeat=lambda: None,
                            missing=lambda stamp: [], warn=lambda key, text: None, info=lambda text: None)
     integrator = MidpointIntegrator(params, 0.001)
