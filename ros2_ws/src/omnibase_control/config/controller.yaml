@@ -37,6 +37,7 @@
     ki: [8.75, 8.75, 8.75]         # N m/rad
     kd: [0.002, 0.002, 0.002]      # N m s^2/rad
     derivative_time_constant: 0.005  # s, low-pass of the D term (derivative on the measurement)
+    thread_priority: 40            # SCHED_FIFO of the executor and DDS threads (0: normal scheduling)
     anti_windup: true              # hold the integral while a wheel saturates
     max_wheel_torque: 1.0          # N m
     max_linear_velocity: 1.0       # m/s (planar speed, direction kept)

@@ -47,6 +47,7 @@ from omnibase_ros.conversions import all_finite, time_to_ns
 from omnibase_ros.entry_point import run_node
 from omnibase_ros.parameters import declare_parameters
 from omnibase_ros.qos import STREAM_DEPTH
+from omnibase_ros.realtime import prioritize_node_threads
 
 from .commands import CHASSIS_FRAME, FIXED_FRAME, VelocityCommand
 from .control_timing import ControlTiming
@@ -122,6 +123,11 @@ class ControllerNode(Node):
         poll = _LOCKSTEP_POLL if self._lockstep else min(_GRAPH_POLL, v['joint_state_timeout'] / _WATCHDOG_POLLS)
         self.create_timer(poll, lambda: self._timing.poll(self.get_clock().now().nanoseconds), clock=steady)
         self.get_logger().info(self._start_line())
+        if v['thread_priority'] > 0:
+            refused = prioritize_node_threads(v['thread_priority'])
+            if refused:
+                self.get_logger().info(f"threads keep normal scheduling (SCHED_FIFO {v['thread_priority']} "
+                                       f'refused: {refused})')
         if fixed_type is None:
             self.get_logger().info(f'cmd_vel_type auto: the first publisher on {self._cmd_topic} decides '
                                    'between Twist and TwistStamped')

@@ -78,6 +78,11 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('derivative_time_constant', float, 0.005,
                   'first-order filter of the D term, on the measured wheel rates (s); 0 = unfiltered',
                   minimum=0.0, maximum=1.0, read_only=True),
+    ParameterSpec('thread_priority', int, 40,
+                  'SCHED_FIFO priority (1-99) of the executor and middleware threads, so that a loaded machine '
+                  'does not delay the answers (below the simulator physics thread\'s 50); 0 keeps normal '
+                  'scheduling; needs CAP_SYS_NICE or an rtprio limit, else one log line',
+                  minimum=0, maximum=99, read_only=True),
     ParameterSpec('anti_windup', bool, True, 'hold the integral while a wheel torque saturates', read_only=True),
     _limit('max_wheel_torque', 1.0, 'torque saturation of each wheel (N m)'),
     _limit('max_linear_velocity', 1.0, 'planar speed limit of the command (m/s), direction kept'),
