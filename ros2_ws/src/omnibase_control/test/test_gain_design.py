@@ -98,3 +98,24 @@ def test_spectral_radius_predicts_the_models_sampled_loop(offline, plant, rate, 
     loop = offline(controller, params, plant[0](params, eta=(0.05, 0.0, 0.2)), control_rate=rate)
     v = [s.step.lyapunov for s in loop.run(2.0)]
     assert (v[-1] < 1e-6 * v[0]) == stable and (v[-1] > v[0]) != stable
+
+
+@pytest.mark.parametrize('friction', [0.0, 0.004], ids=['no-friction', 'friction'])
+def test_coupled_wheel_loop_equals_the_modes_for_equal_gains(friction) -> None:
+    """The 12x12 loop of the three wheels has the spectral radius of the worse mode (another route)."""
+    from omnibase_control.gain_design import wheel_loop_matrix
+    params = BaseParameters(wheel_friction=friction)
+    gains = PidGains((0.7,) * 3, (8.75,) * 3, (0.002,) * 3)
+    coupled = np.max(np.abs(np.linalg.eigvals(wheel_loop_matrix(params, gains, 0.005, 0.005))))
+    modes = [sampled_spectral_radius(j, 0.7, 8.75, 0.002, 0.005, 0.005, friction) for j in mode_inertias(params)]
+    assert coupled == pytest.approx(max(modes), rel=1e-9)
+
+
+def test_gain_problem_names_unstable_and_unanalysable_gains() -> None:
+    from omnibase_control.gain_design import gain_problem
+    params = BaseParameters()
+    assert gain_problem(params, PidGains((0.7,) * 3, (8.75,) * 3, (0.002,) * 3), 0.005, 0.005) is None
+    assert 'unstable at 50 Hz' in gain_problem(params, PidGains((0.7,) * 3, (8.75,) * 3, (0.002,) * 3), 0.02, 0.005)
+    assert 'unstable at 200 Hz' in gain_problem(params, PidGains((0.7, 0.7, 500.0), (8.75,) * 3, (0.002,) * 3),
+                                                0.005, 0.005)
+    assert 'analysis fails' in gain_problem(params, PidGains((0.7,) * 3, (8.75,) * 3, (1e308,) * 3), 0.005, 0.005)
