@@ -52,8 +52,8 @@ def closed_loop(params: BaseParameters, scenario: Scenario, tail: float = 0.5) -
         frame = segment.frame if segment else 'base_link'
         controller.submit(VelocityCommand(snap.time_ns, frame, velocity), snap.time_ns)
         torque = controller.step(snap.observed.wheel_rates, snap.time_ns, snap.pose[2], dt).pid.torque
-        commands.append((snap.time_ns, torque.tolist()))
-        sim.command(torque.tolist())
+        commands.append((snap.time_ns, list(torque)))
+        sim.command(list(torque))
         sim.latch()
         for _ in range(steps):
             sim.step()

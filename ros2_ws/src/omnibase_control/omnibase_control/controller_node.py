@@ -86,7 +86,7 @@ class ControllerNode(Node):
             base_parameters(v), pid_gains(v), limits=command_limits(v), torque_limit=v['max_wheel_torque'],
             anti_windup=v['anti_windup'], derivative_time_constant=v['derivative_time_constant'],
             command_timeout=v['cmd_vel_timeout'], reject_linear_velocity=v['reject_linear_velocity'],
-            reject_angular_velocity=v['reject_angular_velocity'])
+            reject_angular_velocity=v['reject_angular_velocity'], max_joint_rate=v['max_joint_rate'])
         self._reader = JointStateReader([f'{prefix}wheel_{i}_joint' for i in (1, 2, 3)], v['max_joint_rate'])
         self._joint_bytes, self._odom_bytes = JointStateBytes(), OdometryBytes()
         self._torque_bytes = TorqueCommandWriter(self._base_frame)
@@ -267,6 +267,8 @@ class ControllerNode(Node):
 
     def _control(self, rates: Sequence[float], stamp: int, dt: float) -> None:
         step = self._core.step(rates, self._now_ns(), self._phi, dt)
+        if step.fault is not None:
+            self._warn('control step', f'control step at {stamp * 1e-9:.3f} s: {step.fault}')
         pid = step.pid
         if not (all_finite(pid.torque) and math.isfinite(step.lyapunov)):
             self.get_logger().error(f'the step at {stamp * 1e-9:.3f} s gave torques {list(pid.torque)}: '
@@ -319,6 +321,7 @@ class ControllerNode(Node):
         self._core.reject_linear_velocity = v['reject_linear_velocity']
         self._core.reject_angular_velocity = v['reject_angular_velocity']
         self._reader.max_rate = v['max_joint_rate']
+        self._core.set_max_joint_rate(v['max_joint_rate'])
         self._timing.state_timeout = v['joint_state_timeout']
         self._timing.lockstep_timeout = v['lockstep_timeout']
 

@@ -10,10 +10,11 @@ from collections.abc import Mapping
 from typing import Any
 
 from omnibase_model.parameters import BaseParameters
-from omnibase_model.pid import PidGains
+from omnibase_model.pid import MAX_GAINS, PidGains
 from omnibase_ros.parameters import ParameterSpec
 
 from .command_limits import CommandLimits
+from .wheel_controller import MAX_JOINT_RATE
 from .gain_design import gain_problem
 
 __all__ = ['CONTROLLER_PARAMETERS', 'GAIN_NAMES', 'LIMIT_NAMES', 'PHYSICAL_NAMES', 'base_parameters', 'change_problem',
@@ -70,11 +71,11 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
               'output stops (one zero command); a longer gap between two state stamps is not taken as dt',
               maximum=3600.0),
     _positive('max_joint_rate', 200.0, 'largest wheel rate (rad/s) a joint state may report; states beyond '
-              'it are refused (warning)', maximum=1e4),
-    _positive('kp', [0.7, 0.7, 0.7], 'K_P per wheel (N m s/rad): 1 value or 3', maximum=1e3, check=_one_or_three),
-    _positive('ki', [8.75, 8.75, 8.75], 'K_I per wheel (N m/rad): 1 value or 3', maximum=1e5, check=_one_or_three),
+              'it are refused (warning)', maximum=MAX_JOINT_RATE),
+    _positive('kp', [0.7, 0.7, 0.7], 'K_P per wheel (N m s/rad): 1 value or 3', maximum=MAX_GAINS['kp'], check=_one_or_three),
+    _positive('ki', [8.75, 8.75, 8.75], 'K_I per wheel (N m/rad): 1 value or 3', maximum=MAX_GAINS['ki'], check=_one_or_three),
     _positive('kd', [0.002, 0.002, 0.002], 'K_D per wheel (N m s^2/rad, an added wheel inertia): 1 value or 3',
-              maximum=1e2, check=_one_or_three),
+              maximum=MAX_GAINS['kd'], check=_one_or_three),
     ParameterSpec('derivative_time_constant', float, 0.005,
                   'first-order filter of the D term, on the measured wheel rates (s); 0 = unfiltered',
                   minimum=0.0, maximum=1.0, read_only=True),
