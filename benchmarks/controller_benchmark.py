@@ -109,7 +109,7 @@ def command_latency(node, samples: int) -> list[float]:
 
     node.create_timer(0.005, publish_state)
     with NodeProcess('omnibase_control', 'controller', params={
-            'cmd_vel_type': 'twist', 'max_linear_acceleration': '.inf', 'max_angular_acceleration': '.inf'}):
+            'cmd_vel_type': 'twist', 'max_linear_acceleration': 1e4, 'max_angular_acceleration': 1e5}):
         assert spin_until(node, lambda: node.count_subscribers('cmd_vel') > 0 and len(states) > 20, 30.0)
         latencies = []
         for i in range(samples):

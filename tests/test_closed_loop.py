@@ -257,7 +257,7 @@ def test_regulation_to_rest_lyapunov_function_does_not_grow(closed_loop, record_
         assert response is not None and response.success, 'reset did not answer'
         node.destroy_client(client)
 
-    unsaturated = {'max_wheel_torque': '.inf'}
+    unsaturated = {'max_wheel_torque': 1000.0}  # the largest limit: no torque saturates
     run = closed_loop(2.5, controller={**unsaturated, 'cmd_vel_type': 'twist'},
                       simulator={'max_wheel_torque': 1000.0},  # the simulator's largest limit (finite)
                       during=push_the_base)
@@ -286,7 +286,7 @@ def test_anti_windup_keeps_the_overshoot_from_growing(closed_loop, record_proper
     overshoot = {}
     for anti_windup in (True, False):
         run = closed_loop(3.5, AW_STEPS, controller={'anti_windup': anti_windup, 'max_wheel_torque': 0.3,
-                                                     'max_linear_acceleration': '.inf'})
+                                                     'max_linear_acceleration': 1e4})
         saturated = sum(any(m.saturated) for m in run.states.values())
         assert saturated > 100  # the long step does saturate
         short = run.twist(0.3, 1.1)[:, 0].max() / 0.1 - 1.0

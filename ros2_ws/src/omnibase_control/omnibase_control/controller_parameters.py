@@ -5,7 +5,6 @@ the reasoning behind the default gains and limits is in ``config/controller.yaml
 """
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -36,8 +35,9 @@ def _positive(name: str, default: Any, description: str, **extra: Any) -> Parame
     return ParameterSpec(name, kind, default, description, minimum=0.0, exclusive_minimum=True, **extra)
 
 
-def _limit(name: str, default: float, description: str) -> ParameterSpec:
-    return _positive(name, default, description + '; .inf = no limit', maximum=math.inf)
+def _limit(name: str, default: float, description: str, maximum: float) -> ParameterSpec:
+    """A limit of the command or the torque: finite, its largest value far beyond any base."""
+    return _positive(name, default, description, maximum=maximum)
 
 
 _PHYSICAL_DESCRIPTIONS = {  # name: (description, upper bound: the simulator's)
@@ -85,16 +85,17 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
                   'scheduling; needs CAP_SYS_NICE or an rtprio limit, else one log line',
                   minimum=0, maximum=99, read_only=True),
     ParameterSpec('anti_windup', bool, True, 'hold the integral while a wheel torque saturates', read_only=True),
-    _limit('max_wheel_torque', 1.0, 'torque saturation of each wheel (N m)'),
-    _limit('max_linear_velocity', 1.0, 'planar speed limit of the command (m/s), direction kept'),
-    _limit('max_angular_velocity', 3.0, 'yaw-rate limit of the command (rad/s)'),
-    _limit('max_linear_acceleration', 2.0, 'planar acceleration limit of the command (m/s^2)'),
-    _limit('max_angular_acceleration', 8.0, 'yaw acceleration limit of the command (rad/s^2)'),
-    _limit('max_wheel_speed', 25.0, 'wheel-rate limit (rad/s): all three references scale together'),
-    _positive('reject_linear_velocity', 10.0, 'commands with a planar speed above this (m/s) are ignored (warning)',
-              maximum=math.inf),
-    _positive('reject_angular_velocity', 30.0, 'commands with a yaw rate above this (rad/s) are ignored (warning)',
-              maximum=math.inf),
+    _limit('max_wheel_torque', 1.0, 'torque saturation of each wheel (N m)', 1e3),
+    _limit('max_linear_velocity', 1.0, 'planar speed limit of the command (m/s), direction kept', 1e2),
+    _limit('max_angular_velocity', 3.0, 'yaw-rate limit of the command (rad/s)', 1e3),
+    _limit('max_linear_acceleration', 2.0, 'planar acceleration limit of the command (m/s^2)', 1e4),
+    _limit('max_angular_acceleration', 8.0, 'yaw acceleration limit of the command (rad/s^2)', 1e5),
+    _limit('max_wheel_speed', 25.0, 'wheel-rate limit (rad/s): all three references scale together',
+           MAX_JOINT_RATE),
+    _limit('reject_linear_velocity', 10.0, 'commands with a planar speed above this (m/s) are ignored (warning)',
+           1e3),
+    _limit('reject_angular_velocity', 30.0, 'commands with a yaw rate above this (rad/s) are ignored (warning)',
+           1e4),
     *(_positive(name, getattr(_MODEL, name), text, maximum=maximum, read_only=True)
       for name, (text, maximum) in _PHYSICAL_DESCRIPTIONS.items()),
     ParameterSpec('wheel_friction', float, _MODEL.wheel_friction, 'b, wheel axle viscous friction (N m s/rad)',

@@ -119,7 +119,7 @@ class FreePlant:
 def test_zero_stamped_twist_stamped_is_taken_as_now_and_a_stale_stamp_is_dropped(
         test_node, controller, output_waiter, sim_time) -> None:
     process = controller(cmd_vel_type='twist_stamped', use_sim_time=sim_time, control_rate=100.0,
-                         max_linear_acceleration=float('inf'))
+                         max_linear_acceleration=1e4)
     plant = FreePlant(test_node, sim_time)
     publisher = test_node.create_publisher(TwistStamped, 'cmd_vel', 10)
     assert spin_until(test_node, lambda: publisher.get_subscription_count() > 0 and len(plant.states) > 10, 20.0)

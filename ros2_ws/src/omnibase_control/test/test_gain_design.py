@@ -111,11 +111,14 @@ def test_coupled_wheel_loop_equals_the_modes_for_equal_gains(friction) -> None:
     assert coupled == pytest.approx(max(modes), rel=1e-9)
 
 
-def test_gain_problem_names_unstable_and_unanalysable_gains() -> None:
+def test_gain_problem_names_unstable_and_unanalysable_gains(monkeypatch) -> None:
+    from omnibase_control import gain_design
     from omnibase_control.gain_design import gain_problem
     params = BaseParameters()
     assert gain_problem(params, PidGains((0.7,) * 3, (8.75,) * 3, (0.002,) * 3), 0.005, 0.005) is None
     assert 'unstable at 50 Hz' in gain_problem(params, PidGains((0.7,) * 3, (8.75,) * 3, (0.002,) * 3), 0.02, 0.005)
     assert 'unstable at 200 Hz' in gain_problem(params, PidGains((0.7, 0.7, 500.0), (8.75,) * 3, (0.002,) * 3),
                                                 0.005, 0.005)
-    assert 'analysis fails' in gain_problem(params, PidGains((0.7,) * 3, (8.75,) * 3, (1e308,) * 3), 0.005, 0.005)
+    # Gains within MAX_GAINS keep the loop matrix finite; a matrix that is not is still named, not raised.
+    monkeypatch.setattr(gain_design, 'wheel_loop_matrix', lambda *args: np.full((9, 9), np.nan))
+    assert 'analysis fails' in gain_problem(params, PidGains((0.7,) * 3, (8.75,) * 3, (0.002,) * 3), 0.005, 0.005)

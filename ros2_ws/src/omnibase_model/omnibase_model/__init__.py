@@ -57,7 +57,7 @@ from .bond_graph import (
     figure4_graph,
     state_storages,
 )
-from .exceptions import InputError, OmnibaseError, ParameterError
+from .exceptions import InputError, OmnibaseError, ParameterError, StepRefusedError
 from .integrators import BatchMidpointIntegrator, MidpointIntegrator, StepResult, rk4_step
 from .observables import Observation, Observer
 from .kinematics import (
@@ -85,8 +85,10 @@ from .lagrange import (
 from .newton import NewtonResult, coriolis_matrix, friction_matrix, mass_matrix, newton_dynamics
 from .parameters import BaseParameters
 from .pid import (
+    MAX_GAINS,
     PidGains,
     PidOutput,
+    ScalarWheelVelocityPid,
     WheelVelocityPid,
     closed_loop_derivative,
     lyapunov,
@@ -107,7 +109,7 @@ from .port_hamiltonian import (
     state_derivative,
     supplied_power,
 )
-from .validation import as_array, as_vector, validate_input, validate_state
+from .validation import STATE_BOUND, as_array, as_vector, validate_input, validate_state, within_bound
 
 __all__ = [
     'BaseParameters',
@@ -122,6 +124,7 @@ __all__ = [
     'Junction',
     'JunctionKind',
     'LagrangeResult',
+    'MAX_GAINS',
     'MidpointIntegrator',
     'ModulatedTransformer',
     'NewtonResult',
@@ -139,6 +142,9 @@ __all__ = [
     'ResidualSinkResult',
     'Resistor',
     'RollingForces',
+    'STATE_BOUND',
+    'ScalarWheelVelocityPid',
+    'StepRefusedError',
     'StepResult',
     'Storage',
     'WheelVelocityPid',
@@ -185,6 +191,7 @@ __all__ = [
     'wheel_matrix',
     'wheel_matrix_inverse',
     'wheel_rates_to_chassis',
+    'within_bound',
     'world_to_chassis',
     'world_to_wheel_rates',
 ]

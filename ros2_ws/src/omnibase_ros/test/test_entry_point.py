@@ -3,6 +3,9 @@ several nodes with each node's last action, also when a node ends it."""
 from __future__ import annotations
 
 import signal
+import subprocess
+import sys
+import textwrap
 import threading
 
 import pytest
@@ -12,7 +15,7 @@ rclpy = pytest.importorskip('rclpy')
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
-from omnibase_ros.entry_point import run_node, run_nodes, shutdown_trigger  # noqa: E402
+from omnibase_ros.entry_point import run_nodes, shutdown_trigger  # noqa: E402
 
 
 def test_a_trigger_from_another_thread_waits_for_the_executor() -> None:
@@ -87,10 +90,18 @@ def test_an_invalid_node_is_exit_code_two_and_the_others_still_stop(restored_sig
     assert capsys.readouterr().err.strip() == '[ERROR] gain: must be positive'
 
 
-def test_run_node_takes_a_maker_without_arguments(restored_signals) -> None:
-    def make():
-        node = rclpy.create_node('single')  # rclpy's default context, as the executables' main() do
-        node.create_timer(0.05, lambda: rclpy.try_shutdown(context=node.context))
-        return node
+def test_run_node_takes_a_maker_without_arguments() -> None:
+    # A process of its own: run_node initialises rclpy's default context, as the executables'
+    # main() do, and other tests of this session may hold that context already.
+    script = textwrap.dedent("""
+        import rclpy
+        from omnibase_ros.entry_point import run_node
 
-    assert run_node(make, ['run_node_test']) == 0
+        def make():
+            node = rclpy.create_node('single')
+            node.create_timer(0.05, lambda: rclpy.try_shutdown(context=node.context))
+            return node
+
+        raise SystemExit(run_node(make, ['run_node_test']))
+    """)
+    assert subprocess.run([sys.executable, '-c', script], timeout=60).returncode == 0
