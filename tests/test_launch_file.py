@@ -35,7 +35,8 @@ def test_declares_its_arguments() -> None:
     from launch.launch_description_sources import get_launch_description_from_python_launch_file
     description = get_launch_description_from_python_launch_file(str(LAUNCH_FILE))
     names = {arg.name for arg in description.get_launch_arguments()}
-    assert names == {'namespace', 'use_sim_time', 'params_file', 'record', 'bag'}
+    assert names == {'namespace', 'use_sim_time', 'params_file', 'record', 'bag', 'live_view',
+                     'robot_state_publisher'}
 
 
 def test_default_bringup_is_simulator_and_controller() -> None:
@@ -52,3 +53,11 @@ def test_namespace_reaches_every_node() -> None:
     # each namespaced base keeps its own clock
     assert all([(src[0].text, dst[0].text) for src, dst in n._Node__remappings] == [('/clock', 'clock')]
                for n in nodes)
+
+
+def test_live_view_and_robot_state_publisher_are_chosen_by_arguments() -> None:
+    nodes = _nodes({'live_view': 'true', 'robot_state_publisher': 'true', 'namespace': 'robot1'})
+    executables = [(n.node_package, n.node_executable) for n in nodes]
+    assert executables[3] == ('robot_state_publisher', 'robot_state_publisher')
+    assert executables[4] in (('foxglove_bridge', 'foxglove_bridge'), ('omnibase_bag', 'live_view'))
+    assert len(nodes) == 5
