@@ -9,8 +9,9 @@ loop oscillated in yaw.)
 
 Free running (``lockstep`` false):
 
-- a state stamped zero (a driver that does not stamp) is taken as stamped at its arrival on the
-  node clock, with one warning;
+- a state stamped zero right after another stamped zero (a driver that does not stamp) is taken
+  as stamped at its arrival on the node clock, with one warning; a first state stamped zero is the
+  start of a simulator's time and is taken as it is;
 - a state with the stamp of the previous one is a duplicate and ignored; an older one means the
   time went back (a restarted simulator): the controller is reset;
 - a state stamped more than ``state_timeout`` before the node clock, while the previous one was
@@ -96,6 +97,7 @@ class ControlTiming:
         self._control, self._stop, self._reset, self._repeat = control, stop, reset, repeat
         self._missing, self._warn, self._info = missing, warn, info
         self._stamp: int | None = None  # latest state stamp taken (ns)
+        self._received_zero = False  # the latest state arrived stamped zero
         self._arrival: int | None = None  # node clock at the latest state (ns)
         self._last_poll: float | None = None
         self._grace_until: float | None = None
@@ -116,8 +118,9 @@ class ControlTiming:
         if self.lockstep:
             self._on_lockstep_state(stamp_ns, rates)
             return
-        if stamp_ns == 0:
-            self._warn('zero stamp', 'joint_states stamped zero: taken as stamped at arrival')
+        unstamped, self._received_zero = self._received_zero and stamp_ns == 0, stamp_ns == 0
+        if unstamped:
+            self._warn('zero stamp', 'joint_states stamped zero again: taken as stamped at arrival')
             stamp_ns = now_ns
         lag = (now_ns - stamp_ns) / _NS
         if self._fresh and lag > self.state_timeout and self._skipped < self.backlog:

@@ -105,13 +105,23 @@ def test_stamps_on_another_clock_are_taken_after_the_backlog() -> None:
     assert [s for s, _ in h.steps] == [5 * MS, 25 * MS, 30 * MS, 35 * MS]
 
 
-def test_a_zero_stamp_is_taken_as_the_arrival() -> None:
+def test_zero_stamps_of_a_driver_that_does_not_stamp_are_taken_as_the_arrival() -> None:
     h = Harness()
-    h.state(0, 1000)
+    h.state(0, 1000)  # the first: the start of a simulator's time, or a driver that does not stamp
     h.state(0, 1005)
-    assert [stamp for stamp, _ in h.steps] == [1000 * MS, 1005 * MS]
-    assert h.dts() == pytest.approx([PERIOD, 0.005], abs=1e-15)
-    assert sum('stamped zero' in e for e in h.events) == 2  # throttled per key by the node
+    h.state(0, 1010)
+    assert [stamp for stamp, _ in h.steps] == [0, 1005 * MS, 1010 * MS]
+    assert h.dts() == pytest.approx([PERIOD, PERIOD, 0.005], abs=1e-15)  # the jump from 0 is a gap
+    assert sum('stamped zero again' in e for e in h.events) == 2  # throttled per key by the node
+    assert 'reset' not in h.events
+
+
+def test_a_simulator_starting_at_zero_is_followed_without_a_reset() -> None:
+    h = Harness()
+    for k in range(4):  # sim time from t = 0, a node clock on sim time as well
+        h.state(5 * k, 5 * k)
+    assert [stamp for stamp, _ in h.steps] == [0, 5 * MS, 10 * MS, 15 * MS]
+    assert not any('zero' in e or 'reset' in e for e in h.events)
 
 
 def test_watchdog_stops_the_output_once_and_not_after_its_own_stall() -> None:
