@@ -47,6 +47,7 @@ from omnibase_control.wheel_controller import WheelController
 from omnibase_model import BaseParameters
 from omnibase_ros.conversions import time_from_ns, time_to_ns
 from omnibase_ros.processes import NodeProcess
+from omnibase_sim.parameters import SIMULATOR_PARAMETERS
 from omnibase_ros.spinning import spin_until
 
 JOINTS = ['wheel_1_joint', 'wheel_2_joint', 'wheel_3_joint']
@@ -149,8 +150,11 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / TICKS_PER_SECOND
 
 
-def node_share(rate: float, seconds: float) -> tuple[float, float, float]:
-    """(CPU share of one core, controller_state/s, joint_states/s) at ``rate`` beside the free-running simulator."""
+def node_share(rate: float, seconds: float, clock_period_steps: int = 1) -> tuple[float, float, float]:
+    """(CPU share of one core, controller_state/s, joint_states/s) at ``rate`` beside the free-running simulator.
+
+    ``clock_period_steps``: the simulator's /clock every that many physics steps (1: every step, its default).
+    """
     node = rclpy.create_node(f'controller_cpu_benchmark_{int(rate)}')
     states, joints = [], []
     node.create_subscription(ControllerState, 'controller_state', states.append, 1000, raw=True)
@@ -158,7 +162,8 @@ def node_share(rate: float, seconds: float) -> tuple[float, float, float]:
     cmd = node.create_publisher(Twist, 'cmd_vel', 10)
     node.create_timer(0.05, lambda: cmd.publish(Twist(linear=Vector3(x=0.2), angular=Vector3(z=0.3))))
     try:
-        with NodeProcess('omnibase_sim', 'simulator', params={'publish_rate': int(rate)}), \
+        with NodeProcess('omnibase_sim', 'simulator', params={'publish_rate': int(rate),
+                                                              'clock_period_steps': clock_period_steps}), \
                 NodeProcess('omnibase_control', 'controller', params={
                     'control_rate': rate, 'cmd_vel_type': 'twist', 'use_sim_time': True}) as proc:
             spin_until(node, lambda: len(states) >= 50, 30.0)
@@ -170,6 +175,9 @@ def node_share(rate: float, seconds: float) -> tuple[float, float, float]:
         node.destroy_node()
     window = wall1 - wall0
     return (cpu1 - cpu0) / window, (count1 - count0) / window, (joints1 - joints0) / window
+
+
+PHYSICS_RATE = next(spec.default for spec in SIMULATOR_PARAMETERS if spec.name == 'physics_rate')  # Hz
 
 
 def step_cost(steps: int = 5000) -> float:
@@ -212,11 +220,11 @@ def main() -> None:
         node = rclpy.create_node('controller_benchmark_lockstep')
         print(f'joint state -> its torque command (lockstep):                 {percentiles(joint_state_latency(node, args.samples))}')
         node.destroy_node()
-        for rate in (200.0, 1000.0):
-            share, achieved, fed = node_share(rate, args.seconds)
-            print(f'controller node at {rate:6.0f} Hz beside the simulator: {100 * share:5.1f} % of one core, '
-                  f'{achieved:6.1f} controller_state/s received for {fed:6.1f} joint_states/s '
-                  f'(load average {os.getloadavg()[0]:.1f})')
+        for rate, clock_steps in ((200.0, 1), (200.0, PHYSICS_RATE // 200), (1000.0, 1)):
+            share, achieved, fed = node_share(rate, args.seconds, clock_steps)
+            print(f'controller node at {rate:6.0f} Hz beside the simulator (/clock every {clock_steps} physics '
+                  f'steps): {100 * share:5.1f} % of one core, {achieved:6.1f} controller_state/s received for '
+                  f'{fed:6.1f} joint_states/s (load average {os.getloadavg()[0]:.1f})')
     finally:
         rclpy.try_shutdown()
     print(f'load average: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores')
