@@ -23,10 +23,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from omnibase_control.commands import VelocityCommand
+from omnibase_control.velocity_commands import VelocityCommand
 from omnibase_control.controller_parameters import CONTROLLER_PARAMETERS, command_limits, pid_gains
 from omnibase_control.wheel_controller import ReferenceWheelController, WheelController
-from omnibase_model.parameters import BaseParameters
+from omnibase_model.base_parameters import BaseParameters
 
 PERIOD_NS = 5_000_000  # 200 Hz, the node's default control rate
 Case = Callable[[int], tuple[VelocityCommand, float]]

@@ -41,7 +41,7 @@ from geometry_msgs.msg import Twist, Vector3
 from omnibase_msgs.msg import ControllerState, WheelTorqueCommand
 from sensor_msgs.msg import JointState
 
-from omnibase_control.commands import VelocityCommand
+from omnibase_control.velocity_commands import VelocityCommand
 from omnibase_control.controller_parameters import CONTROLLER_PARAMETERS, command_limits, pid_gains
 from omnibase_control.wheel_controller import WheelController
 from omnibase_model import BaseParameters

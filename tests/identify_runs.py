@@ -19,7 +19,7 @@ import numpy as np
 from omnibase_bag.definitions import DefinitionSource
 from omnibase_bag.run_parameters import write_run_parameters
 from omnibase_bag.writer import BagWriter
-from omnibase_control.commands import VelocityCommand
+from omnibase_control.velocity_commands import VelocityCommand
 from omnibase_control.controller_parameters import CONTROLLER_PARAMETERS, command_limits, pid_gains
 from omnibase_control.scenario import Scenario
 from omnibase_control.wheel_controller import WheelController

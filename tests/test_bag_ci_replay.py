@@ -89,7 +89,7 @@ def test_the_ci_bags_torques_come_out_bit_for_bit(bag) -> None:
     """The recorded cmd_vel, joint states and odom yaw of each CI bag, fed as the lockstep node feeds them
     (commands stamped <= the state, dt from the state stamps, the first 1 / control_rate), give the recorded
     wheel torques in every bit (the live replay below checks the same end to end)."""
-    from omnibase_control.commands import VelocityCommand
+    from omnibase_control.velocity_commands import VelocityCommand
     from omnibase_control.controller_parameters import base_parameters, command_limits, pid_gains
     from omnibase_control.wheel_controller import WheelController
     _, run, parameters = _load(bag)

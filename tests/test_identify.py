@@ -26,7 +26,7 @@ from omnibase_bag.reader import BagReader
 from omnibase_bag.series import read_series
 from omnibase_control.scenario import parse_scenario
 from omnibase_model import BaseParameters
-from omnibase_sim.parameters import PHYSICAL_PARAMETERS
+from omnibase_ros.physical_parameters import PHYSICAL_PARAMETERS
 from omnibase_sim.simulation import Simulation
 from ros_harness import NodeProcess, call_until_answered
 

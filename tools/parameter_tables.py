@@ -14,7 +14,7 @@ from pathlib import Path
 from omnibase_ros.parameters import ParameterSpec
 
 NODES = (
-    ('simulator', 'omnibase_sim.parameters', 'SIMULATOR_PARAMETERS'),
+    ('simulator', 'omnibase_sim.simulator_parameters', 'SIMULATOR_PARAMETERS'),
     ('controller', 'omnibase_control.controller_parameters', 'CONTROLLER_PARAMETERS'),
     ('scenario_player', 'omnibase_control.scenario_player', 'PLAYER_PARAMETERS'),
     ('recorder', 'omnibase_bag.recorder_node', 'RECORDER_PARAMETERS'),

@@ -7,6 +7,7 @@
   <maintainer email="dev@omnibase.invalid">omnibase developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>omnibase_model</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>

@@ -8,14 +8,14 @@ Executables (``ros2 run omnibase_bag ...``)
     ``python -m omnibase_bringup.regenerate``.
 
 ROS-free modules
-    :mod:`.definitions` (schema text as rosbag2 builds it), :mod:`.qos` (offered QoS profiles),
+    :mod:`.definitions` (schema text as rosbag2 builds it), :mod:`.offered_qos` (offered QoS profiles),
     :mod:`.metadata` (``metadata.yaml`` and the ``rosbag2`` record), :mod:`.writer` (the bag
     writer), :mod:`.reader` (checked reading, salvage), :mod:`.series`, :mod:`.metrics`,
-    :mod:`.figures`, :mod:`.offline` (replay through the model and the control law),
+    :mod:`.run_figures`, :mod:`.offline` (replay through the model and the control law),
     :mod:`.run_parameters`, :mod:`.errors`, :mod:`.live_frames` (/tf derived from odom and joint
     states).
 
 ROS plumbing
-    :mod:`.background` (writer thread), :mod:`.ros_qos`, :mod:`.message_types`, :mod:`.scheduling`,
+    :mod:`.background` (writer thread), :mod:`.rclpy_qos`, :mod:`.message_types`,
     :mod:`.topic_follower` (raw polled subscriptions to topics as they appear: recorder and live view).
 """

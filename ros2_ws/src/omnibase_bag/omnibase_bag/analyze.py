@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import BagError
-from .figures import write_figures
+from .run_figures import write_figures
 from .metrics import energy_balance, lyapunov_increase, topic_timing, velocity_tracking
 from .reader import BagReader
 from .series import RunSeries, read_series

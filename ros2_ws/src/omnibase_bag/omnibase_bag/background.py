@@ -7,7 +7,7 @@ from collections.abc import Callable, Sequence
 
 from .definitions import MessageDefinition
 from .errors import BagError
-from .qos import QosProfile
+from .offered_qos import QosProfile
 from .writer import BagWriter
 
 __all__ = ['BackgroundWriter']

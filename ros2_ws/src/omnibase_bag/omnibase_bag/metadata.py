@@ -16,7 +16,7 @@ from typing import Any
 
 import yaml
 
-from .qos import QosProfile
+from .offered_qos import QosProfile
 
 __all__ = ['METADATA_FILE', 'METADATA_RECORD', 'METADATA_VERSION', 'TopicRecord', 'bag_information',
            'metadata_record', 'ros_distro', 'write_metadata_file']

@@ -19,12 +19,12 @@ from rclpy.node import Node
 
 from omnibase_ros.entry_point import run_node
 from omnibase_ros.parameters import ParameterSpec, declare_parameters
+from omnibase_ros.realtime import prioritize_middleware_threads
 
 from .background import BackgroundWriter
 from .definitions import DefinitionSource
 from .errors import BagError
-from .ros_qos import from_rclpy
-from .scheduling import prioritize_middleware_threads
+from .rclpy_qos import from_rclpy
 from .topic_follower import TopicFollower, TopicTap, resolve_topics
 from .writer import COMPRESSIONS, BagWriter
 

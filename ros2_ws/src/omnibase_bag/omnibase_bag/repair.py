@@ -14,7 +14,7 @@ from pathlib import Path
 
 from .definitions import MessageDefinition
 from .errors import BagError
-from .qos import parse_profiles
+from .offered_qos import parse_profiles
 from .reader import find_mcap_file, salvage
 from .writer import BagWriter
 

@@ -35,9 +35,9 @@ from omnibase_ros.qos import STREAM_DEPTH
 
 from .errors import BagError
 from .message_types import decode, message_class
-from .qos import parse_profiles
+from .offered_qos import parse_profiles
 from .reader import BagReader
-from .ros_qos import publisher_qos
+from .rclpy_qos import publisher_qos
 
 __all__ = ['REPLAY_PARAMETERS', 'Replay', 'due_time', 'main']
 

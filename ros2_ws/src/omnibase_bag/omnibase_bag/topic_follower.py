@@ -22,8 +22,8 @@ from omnibase_ros.parameters import ParameterValueError
 from omnibase_ros.polling import NeverExecuted, taken_messages
 
 from .message_types import message_class
-from .qos import QosProfile
-from .ros_qos import from_rclpy, subscription_qos
+from .offered_qos import QosProfile
+from .rclpy_qos import from_rclpy, subscription_qos
 
 __all__ = ['TopicFollower', 'TopicTap', 'resolve_topics']
 

@@ -30,7 +30,7 @@ from mcap.writer import Writer as McapWriter
 from .definitions import MessageDefinition
 from .errors import BagError
 from .metadata import METADATA_RECORD, TopicRecord, bag_information, metadata_record, ros_distro, write_metadata_file
-from .qos import QosProfile, dump_profiles
+from .offered_qos import QosProfile, dump_profiles
 
 __all__ = ['COMPRESSIONS', 'BagWriter']
 

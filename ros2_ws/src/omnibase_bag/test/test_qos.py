@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 import yaml
 
-from omnibase_bag.qos import INFINITE_NS, QosProfile, dump_profiles, parse_profiles
+from omnibase_bag.offered_qos import INFINITE_NS, QosProfile, dump_profiles, parse_profiles
 
 PROFILES = [
     QosProfile(),

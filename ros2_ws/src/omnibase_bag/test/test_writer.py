@@ -18,7 +18,7 @@ from mcap.stream_reader import StreamReader
 
 from omnibase_bag.definitions import MessageDefinition
 from omnibase_bag.errors import BagError
-from omnibase_bag.qos import QosProfile
+from omnibase_bag.offered_qos import QosProfile
 from omnibase_bag.reader import salvage
 from omnibase_bag.writer import BagWriter
 

@@ -32,8 +32,9 @@ from omnibase_bag.identify_bag import identify_bag
 from omnibase_bag.identify_report import format_summary
 from omnibase_control.scenario import Scenario, ScenarioError
 from omnibase_model import BaseParameters
+from omnibase_ros.physical_parameters import PHYSICAL_PARAMETERS
 from omnibase_ros.processes import NodeProcess
-from omnibase_sim.parameters import PHYSICAL_PARAMETERS, SIMULATOR_PARAMETERS
+from omnibase_sim.simulator_parameters import SIMULATOR_PARAMETERS
 
 from .cli import OneLineParser
 from .orchestration import (CONTROLLER, EXECUTOR_NAMES, PLAYER, SIMULATOR, ClosedLoopRun, checked_scenario,

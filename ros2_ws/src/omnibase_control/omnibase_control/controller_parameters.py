@@ -1,26 +1,24 @@
 """Every parameter of the controller node, declared once (config/controller.yaml mirrors it).
 
-Defaults of the physical parameters are those of :class:`omnibase_model.parameters.BaseParameters`;
-the reasoning behind the default gains and limits is in ``config/controller.yaml``.
+The physical parameters are :data:`omnibase_ros.physical_parameters.PHYSICAL_PARAMETERS`, as the
+simulator's; the reasoning behind the default gains and limits is in ``config/controller.yaml``.
 """
 from __future__ import annotations
 
 from collections.abc import Mapping
 from typing import Any
 
-from omnibase_model.parameters import BaseParameters
 from omnibase_model.pid import MAX_GAINS, PidGains
 from omnibase_ros.parameters import ParameterSpec
+from omnibase_ros.physical_parameters import PHYSICAL_PARAMETERS, base_parameters
 
 from .command_limits import CommandLimits
 from .wheel_controller import MAX_JOINT_RATE
 from .gain_design import gain_problem
 
-__all__ = ['CONTROLLER_PARAMETERS', 'GAIN_NAMES', 'LIMIT_NAMES', 'PHYSICAL_NAMES', 'base_parameters', 'change_problem',
+__all__ = ['CONTROLLER_PARAMETERS', 'GAIN_NAMES', 'LIMIT_NAMES', 'base_parameters', 'change_problem',
            'command_limits', 'pid_gains']
 
-_MODEL = BaseParameters()
-PHYSICAL_NAMES = ('wheel_radius', 'base_radius', 'base_mass', 'base_inertia', 'wheel_inertia', 'wheel_friction')
 LIMIT_NAMES = ('max_linear_velocity', 'max_angular_velocity', 'max_linear_acceleration',
                'max_angular_acceleration', 'max_wheel_speed')
 GAIN_NAMES = ('kp', 'ki', 'kd')
@@ -39,14 +37,6 @@ def _limit(name: str, default: float, description: str, maximum: float) -> Param
     """A limit of the command or the torque: finite, its largest value far beyond any base."""
     return _positive(name, default, description, maximum=maximum)
 
-
-_PHYSICAL_DESCRIPTIONS = {  # name: (description, upper bound: the simulator's)
-    'wheel_radius': ('r, wheel radius (m)', 1.0),
-    'base_radius': ('L, distance from the centre to each wheel (m)', 10.0),
-    'base_mass': ('m_b, chassis mass (kg), for V', 1e4),
-    'base_inertia': ('I_b, chassis yaw inertia (kg m^2), for V', 1e4),
-    'wheel_inertia': ('J_r, wheel spin inertia (kg m^2), for V', 100.0),
-}
 
 CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('lockstep', bool, False,
@@ -96,10 +86,7 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
            1e3),
     _limit('reject_angular_velocity', 30.0, 'commands with a yaw rate above this (rad/s) are ignored (warning)',
            1e4),
-    *(_positive(name, getattr(_MODEL, name), text, maximum=maximum, read_only=True)
-      for name, (text, maximum) in _PHYSICAL_DESCRIPTIONS.items()),
-    ParameterSpec('wheel_friction', float, _MODEL.wheel_friction, 'b, wheel axle viscous friction (N m s/rad)',
-                  minimum=0.0, maximum=100.0, read_only=True),
+    *PHYSICAL_PARAMETERS,
 )
 
 
@@ -115,11 +102,6 @@ def pid_gains(values: Mapping[str, Any]) -> PidGains:
 def command_limits(values: Mapping[str, Any]) -> CommandLimits:
     """CommandLimits from the limit parameter values."""
     return CommandLimits(**{name: values[name] for name in LIMIT_NAMES})
-
-
-def base_parameters(values: Mapping[str, Any]) -> BaseParameters:
-    """BaseParameters from the physical parameter values."""
-    return BaseParameters.from_mapping({name: values[name] for name in PHYSICAL_NAMES})
 
 
 def change_problem(values: Mapping[str, Any]) -> str | None:

@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from omnibase_model.kinematics import wheel_matrix
-from omnibase_model.parameters import BaseParameters
+from omnibase_model.base_parameters import BaseParameters
 from omnibase_model.pid import PidGains
 
 __all__ = ['ModeResponse', 'gain_problem', 'loop_summary', 'mode_inertias', 'mode_response', 'sampled_loop_matrix',

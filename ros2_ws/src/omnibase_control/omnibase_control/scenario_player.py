@@ -33,7 +33,7 @@ from omnibase_ros.entry_point import run_node
 from omnibase_ros.parameters import ParameterSpec, declare_parameters
 from omnibase_ros.qos import STREAM_DEPTH
 
-from .commands import CHASSIS_FRAME
+from .velocity_commands import CHASSIS_FRAME
 from .scenario import load_scenario, resolve_scenario
 
 __all__ = ['PLAYER_PARAMETERS', 'ScenarioPlayer', 'main']

@@ -48,13 +48,13 @@ from omnibase_model.kinematics import (chassis_to_world, wheel_matrix, wheel_mat
                                        world_to_chassis)
 from omnibase_model.exceptions import ParameterError
 from omnibase_model.newton import mass_matrix
-from omnibase_model.parameters import BaseParameters
+from omnibase_model.base_parameters import BaseParameters
 from omnibase_model.pid import (PidGains, PidOutput, ScalarWheelVelocityPid, WheelVelocityPid, lyapunov,
                                 reference_from_chassis, reference_from_world)
 
 from .command_limits import (AccelerationLimiter, CommandLimits, clip_velocity, clipped_velocity, limited_step,
                              scale_to_wheel_speed, scaled_to_wheel_speed)
-from .commands import (CHASSIS_FRAME, FIXED_FRAME, CommandBuffer, Refusal, VelocityCommand, command_problem,
+from .velocity_commands import (CHASSIS_FRAME, FIXED_FRAME, CommandBuffer, Refusal, VelocityCommand, command_problem,
                        velocity_problem)
 
 Array = NDArray[np.float64]

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from omnibase_control.commands import CommandBuffer, VelocityCommand, command_problem, velocity_problem
+from omnibase_control.velocity_commands import CommandBuffer, VelocityCommand, command_problem, velocity_problem
 
 
 def command(stamp: int, vx: float = 0.0) -> VelocityCommand:

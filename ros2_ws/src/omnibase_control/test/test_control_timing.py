@@ -11,7 +11,7 @@ import random
 import numpy as np
 import pytest
 
-from omnibase_control.commands import VelocityCommand
+from omnibase_control.velocity_commands import VelocityCommand
 from omnibase_control.control_timing import ControlTiming
 from omnibase_control.wheel_controller import WheelController
 from omnibase_model import MidpointIntegrator

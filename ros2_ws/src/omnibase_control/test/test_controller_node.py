@@ -19,7 +19,7 @@ from omnibase_msgs.msg import WheelTorqueCommand  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
-from omnibase_control.commands import VelocityCommand  # noqa: E402
+from omnibase_control.velocity_commands import VelocityCommand  # noqa: E402
 from omnibase_control.wheel_controller import WheelController  # noqa: E402
 from omnibase_model import BaseParameters, chassis_to_wheel_rates  # noqa: E402
 from omnibase_ros.conversions import time_from_ns  # noqa: E402

@@ -12,7 +12,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from omnibase_control.command_limits import CommandLimits
-from omnibase_control.commands import VelocityCommand
+from omnibase_control.velocity_commands import VelocityCommand
 from omnibase_control.wheel_controller import CommandStatus, WheelController
 from omnibase_model import chassis_to_wheel_rates
 from omnibase_model.pid import PidGains

@@ -29,7 +29,7 @@ definition). Which file holds what:
 ``pid.py``
     The control law of Sec. IV: the stateful sampled wheel-velocity PID, its references, the
     Lyapunov function V and the continuous closed loop.
-``parameters.py``, ``validation.py``, ``exceptions.py``
+``base_parameters.py``, ``validation.py``, ``exceptions.py``
     The frozen, validated physical parameters; boundary checks of arrays; the error classes
     (:class:`OmnibaseError` is a ValueError).
 """
@@ -59,7 +59,7 @@ from .bond_graph import (
 )
 from .exceptions import InputError, OmnibaseError, ParameterError, StepRefusedError
 from .integrators import BatchMidpointIntegrator, MidpointIntegrator, StepResult, rk4_step
-from .observables import Observation, Observer
+from .observables import Observation, StateReadout
 from .kinematics import (
     chassis_to_wheel_rates,
     chassis_to_world,
@@ -83,7 +83,7 @@ from .lagrange import (
     reduced_dynamics,
 )
 from .newton import NewtonResult, coriolis_matrix, friction_matrix, mass_matrix, newton_dynamics
-from .parameters import BaseParameters
+from .base_parameters import BaseParameters
 from .pid import (
     MAX_GAINS,
     PidGains,
@@ -129,7 +129,6 @@ __all__ = [
     'ModulatedTransformer',
     'NewtonResult',
     'Observation',
-    'Observer',
     'OmnibaseError',
     'ParameterError',
     'PidGains',
@@ -144,6 +143,7 @@ __all__ = [
     'RollingForces',
     'STATE_BOUND',
     'ScalarWheelVelocityPid',
+    'StateReadout',
     'StepRefusedError',
     'StepResult',
     'Storage',

@@ -57,7 +57,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import InputError, ParameterError
-from .parameters import BaseParameters
+from .base_parameters import BaseParameters
 from .port_hamiltonian import state_derivative
 from .validation import INPUT_SIZE, STATE_SIZE, as_array, as_vector
 

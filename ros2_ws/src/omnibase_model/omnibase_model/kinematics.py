@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .parameters import BaseParameters
+from .base_parameters import BaseParameters
 
 __all__ = [
     'chassis_to_wheel_rates',

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .kinematics import input_matrix, input_matrix_rate
-from .parameters import BaseParameters
+from .base_parameters import BaseParameters
 from .validation import as_vector
 
 __all__ = ['NewtonResult', 'coriolis_matrix', 'friction_matrix', 'mass_matrix', 'newton_dynamics']

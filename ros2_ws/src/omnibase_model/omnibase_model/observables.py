@@ -2,7 +2,7 @@ r"""What one state tells about the base, in scalar arithmetic: the simulator's f
 
 :func:`~omnibase_model.port_hamiltonian.output`, :func:`~omnibase_model.port_hamiltonian.hamiltonian`,
 :func:`~omnibase_model.port_hamiltonian.rolling_forces` and their kin build 3x3 and 6x6 numpy
-matrices: clear, and about 150 microseconds for a full set.  :class:`Observer` gets the same
+matrices: clear, and about 150 microseconds for a full set.  :class:`StateReadout` gets the same
 quantities from the closed forms below in plain float arithmetic (a few microseconds), which a
 simulator publishing them at 1 kHz needs.  With :math:`M = \mathrm{diag}(m_{11}, m_{11}, m_{33})`,
 :math:`b G G^T = \mathrm{diag}(c_{xy}, c_{xy}, c_\varphi)` and
@@ -25,9 +25,9 @@ import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
-from .parameters import BaseParameters
+from .base_parameters import BaseParameters
 
-__all__ = ['Observation', 'Observer']
+__all__ = ['Observation', 'StateReadout']
 
 Triple = tuple[float, float, float]
 
@@ -53,7 +53,7 @@ class Observation(NamedTuple):
     """F = G lambda in the fixed frame (N, N, N m) (4)."""
 
 
-class Observer:
+class StateReadout:
     """Evaluates :class:`Observation` for states ``[x, y, phi, p1, p2, p3, ...]`` of one base."""
 
     def __init__(self, params: BaseParameters) -> None:

@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from .exceptions import InputError, ParameterError
 from .kinematics import chassis_to_wheel_rates, input_matrix, input_matrix_rate, world_to_wheel_rates
 from .newton import coriolis_matrix, mass_matrix
-from .parameters import BaseParameters
+from .base_parameters import BaseParameters
 from .validation import as_vector
 
 __all__ = [

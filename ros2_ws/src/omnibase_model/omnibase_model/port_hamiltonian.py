@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .kinematics import input_matrix, input_matrix_rate
 from .newton import coriolis_matrix, friction_matrix, mass_matrix
-from .parameters import BaseParameters
+from .base_parameters import BaseParameters
 from .validation import as_vector
 
 __all__ = [

@@ -14,7 +14,7 @@ from omnibase_model.exceptions import InputError, OmnibaseError
 from omnibase_model.kinematics import input_matrix, input_matrix_rate, world_to_wheel_rates
 from omnibase_model.lagrange import lagrange_kkt
 from omnibase_model.newton import coriolis_matrix, friction_matrix, mass_matrix, newton_dynamics
-from omnibase_model.parameters import BaseParameters
+from omnibase_model.base_parameters import BaseParameters
 
 WHEEL_INERTIAS = ('I:J1', 'I:J2', 'I:J3')
 CHASSIS_INERTIAS = ('I:x', 'I:y', 'I:phi')

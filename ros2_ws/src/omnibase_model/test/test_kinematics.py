@@ -111,4 +111,4 @@ def test_power_through_the_wheels(friction: bool, draw_cases, geometric_wheel_ra
 def test_default_parameters_are_a_small_base() -> None:
     p = BaseParameters()
     assert 0.02 < p.wheel_radius < p.base_radius < 0.5
-    assert p.wheel_friction == 0.0 and p.max_wheel_torque == math.inf
+    assert p.wheel_friction == 0.0

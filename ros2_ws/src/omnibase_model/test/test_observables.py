@@ -6,7 +6,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from omnibase_model import lagrange_kkt, newton_dynamics
-from omnibase_model import Observer
+from omnibase_model import StateReadout
 from omnibase_model.port_hamiltonian import dissipated_power, hamiltonian, output, supplied_power
 
 CASES = 300
@@ -23,7 +23,7 @@ def test_observation_equals_the_matrix_formulations(friction: bool, draw_cases, 
     for params, q, qdot, tau, h_e in draw_cases(7300 + friction, CASES, friction):
         x = np.concatenate([q, np.asarray(params.mass_matrix_diagonal) * qdot])
         u = np.concatenate([h_e, tau])
-        seen = Observer(params).observe([*x.tolist(), 0.1, 0.2, 0.3], u.tolist())
+        seen = StateReadout(params).observe([*x.tolist(), 0.1, 0.2, 0.3], u.tolist())
         c, s = np.cos(q[2]), np.sin(q[2])
         close(seen.twist, [c * qdot[0] + s * qdot[1], -s * qdot[0] + c * qdot[1], qdot[2]])  # turned by -phi
         close(seen.wheel_rates, geometric_wheel_rates(params, q[2], qdot))  # from the wheel geometry

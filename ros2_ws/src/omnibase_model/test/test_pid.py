@@ -13,7 +13,7 @@ from scipy.signal import lfilter
 from omnibase_model.exceptions import InputError, ParameterError
 from omnibase_model.kinematics import input_matrix, input_matrix_rate, world_to_wheel_rates
 from omnibase_model.newton import mass_matrix, newton_dynamics
-from omnibase_model.parameters import BaseParameters
+from omnibase_model.base_parameters import BaseParameters
 from omnibase_model.pid import (
     MAX_GAINS,
     PidGains,

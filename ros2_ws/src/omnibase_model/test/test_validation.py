@@ -32,7 +32,7 @@ BAD_VALUES = {
     'str': '0.1',
     'none': None,
 }
-ALLOWED = {('wheel_friction', 'zero'), ('max_wheel_torque', 'inf')}
+ALLOWED = {('wheel_friction', 'zero')}
 
 
 @pytest.mark.parametrize('field', FIELDS)

@@ -4,10 +4,9 @@
 - :mod:`omnibase_sim.simulation`: ROS-free fixed-step simulation with held inputs, sim time, energy.
 - :mod:`omnibase_sim.pacing`: deadlines against the monotonic clock, wake-ups of several steps, catch-up,
   late-step counting.
-- :mod:`omnibase_sim.commands`: the boundary checks of incoming torques and wrenches.
+- :mod:`omnibase_sim.input_checks`: the boundary checks of incoming torques and wrenches.
 - :mod:`omnibase_sim.messages`: the outgoing messages of a snapshot, packed as CDR bytes.
 - :mod:`omnibase_sim.description`: the URDF (``robot_description``) and wheel joints from E and the parameters.
-- :mod:`omnibase_sim.parameters`: the parameter table (``config/simulator.yaml`` lists it).
-- :mod:`omnibase_sim.scheduling`: SCHED_FIFO for the paced physics thread.
+- :mod:`omnibase_sim.simulator_parameters`: the parameter table (``config/simulator.yaml`` lists it).
 - :mod:`omnibase_sim.diagnostics`: the real-time factor and late steps of each report.
 """

@@ -19,12 +19,12 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
-from omnibase_model import (BaseParameters, MidpointIntegrator, Observation, Observer, chassis_to_world,
+from omnibase_model import (BaseParameters, MidpointIntegrator, Observation, StateReadout, chassis_to_world,
                             hamiltonian, mass_matrix, validate_state)
 from omnibase_model.exceptions import StepRefusedError
 from omnibase_model.validation import as_vector, within_bound
 
-from .commands import clip_torque
+from .input_checks import clip_torque
 
 __all__ = ['NS_PER_S', 'Simulation', 'Snapshot']
 
@@ -74,7 +74,7 @@ class Simulation:
         self.params = params
         self.physics_rate = physics_rate
         self._integrator = MidpointIntegrator(params, 1.0 / physics_rate)
-        self._observer = Observer(params)
+        self._readout = StateReadout(params)
         self._torque_limit = torque_limit
         self.command_timeout = command_timeout
         self.steps = 0
@@ -184,7 +184,7 @@ class Simulation:
 
     def snapshot(self) -> Snapshot:
         """The published quantities (scalar fast path of the model's port-Hamiltonian functions)."""
-        observed = self._observer.observe(self.state, self._u)
+        observed = self._readout.observe(self.state, self._u)
         return Snapshot(
             time_ns=self.time_ns,
             pose=(self.state[0], self.state[1], self.state[2]),

@@ -6,7 +6,7 @@ import math
 import pytest
 
 from omnibase_model import InputError
-from omnibase_sim.commands import InputBounds, clip_torque, validate_reset, validate_torque, validate_wrench
+from omnibase_sim.input_checks import InputBounds, clip_torque, validate_reset, validate_torque, validate_wrench
 
 geometry_msgs = pytest.importorskip('geometry_msgs.msg')
 

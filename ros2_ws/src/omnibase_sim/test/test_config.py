@@ -8,7 +8,7 @@ import pytest
 yaml = pytest.importorskip('yaml')
 pytest.importorskip('rclpy')
 
-from omnibase_sim.parameters import SIMULATOR_PARAMETERS  # noqa: E402
+from omnibase_sim.simulator_parameters import SIMULATOR_PARAMETERS  # noqa: E402
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'simulator.yaml'
 

@@ -1,6 +1,6 @@
 r"""The bond graph of the base (Figs. 2-4 of the paper) as data, its causality and its equations.
 
-Files: :mod:`.elements` (elements, bonds, :class:`BondGraph`), :mod:`.figures` (the graphs of
+Files: :mod:`.elements` (elements, bonds, :class:`BondGraph`), :mod:`.figure_graphs` (the graphs of
 Figs. 2 and 4), :mod:`.causality` (SCAP, :class:`CausalGraph`), :mod:`.equations` (the walk,
 :class:`Equations`), :mod:`.forms` (:class:`RegroupedForm`, Fig. 3, and :class:`ResidualSinkForm`,
 Fig. 4).
@@ -63,7 +63,7 @@ from .elements import (
     Storage,
 )
 from .equations import Equations, derive_equations, state_storages
-from .figures import figure2_graph, figure4_graph
+from .figure_graphs import figure2_graph, figure4_graph
 from .forms import RegroupedForm, ResidualSinkForm, ResidualSinkResult
 
 __all__ = [

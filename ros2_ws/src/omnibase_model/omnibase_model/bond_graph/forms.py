@@ -9,12 +9,12 @@ from numpy.typing import ArrayLike
 
 from ..exceptions import OmnibaseError
 from ..kinematics import input_matrix
-from ..parameters import BaseParameters
+from ..base_parameters import BaseParameters
 from ..validation import as_vector
 from .causality import assign_causality
 from .elements import Matrix
 from .equations import Equations, derive_equations
-from .figures import CHASSIS_JUNCTIONS, figure2_graph, figure4_graph
+from .figure_graphs import CHASSIS_JUNCTIONS, figure2_graph, figure4_graph
 
 __all__ = ['RegroupedForm', 'ResidualSinkForm', 'ResidualSinkResult']
 

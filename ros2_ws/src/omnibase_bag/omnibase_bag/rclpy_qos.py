@@ -1,4 +1,4 @@
-"""rclpy QoS profiles to and from :class:`omnibase_bag.qos.QosProfile`, chosen as rosbag2 chooses.
+"""rclpy QoS profiles to and from :class:`omnibase_bag.offered_qos.QosProfile`, chosen as rosbag2 chooses.
 
 The recorder asks for reliable delivery unless a publisher offers only best effort, and for
 transient-local durability only when every publisher offers it (rosbag2's
@@ -10,7 +10,7 @@ from collections.abc import Sequence
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
-from .qos import QosProfile
+from .offered_qos import QosProfile
 
 __all__ = ['from_rclpy', 'publisher_qos', 'subscription_qos']
 

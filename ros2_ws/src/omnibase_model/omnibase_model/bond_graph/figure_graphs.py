@@ -3,7 +3,7 @@ r"""The bond graphs of Fig. 2 (wheels, MTF, chassis) and Fig. 4 (with residual s
 from __future__ import annotations
 
 from ..kinematics import input_matrix, input_matrix_rate
-from ..parameters import BaseParameters
+from ..base_parameters import BaseParameters
 from .elements import (
     Bond,
     BondGraph,

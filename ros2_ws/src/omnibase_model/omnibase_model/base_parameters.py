@@ -38,9 +38,9 @@ class BaseParameters:
     wheel_friction : float
         b, viscous friction of each wheel axle (N m s/rad), >= 0; the wheel feels the
         torque ``-b * Omega_r``.
-    max_wheel_torque : float
-        Torque limit of each wheel motor (N m), > 0, may be ``math.inf``. The model
-        applies torques as given; callers saturate with this value.
+
+    The model applies torques as given: the simulator and the controller saturate them with
+    their own ``max_wheel_torque`` parameters.
     """
 
     wheel_radius: float = 0.040
@@ -49,7 +49,6 @@ class BaseParameters:
     base_inertia: float = 0.18
     wheel_inertia: float = 3.0e-4
     wheel_friction: float = 0.0
-    max_wheel_torque: float = math.inf
 
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):
@@ -59,10 +58,7 @@ class BaseParameters:
             number = float(value)
             if math.isnan(number):
                 raise ParameterError(field.name, value, 'is NaN')
-            if field.name == 'max_wheel_torque':
-                if not number > 0.0:
-                    raise ParameterError(field.name, value, 'must be > 0 (inf allowed)')
-            elif not math.isfinite(number):
+            if not math.isfinite(number):
                 raise ParameterError(field.name, value, 'must be finite')
             elif field.name == 'wheel_friction':
                 if number < 0.0:
