@@ -19,7 +19,8 @@ yourdfpy = pytest.importorskip('yourdfpy')
 from omnibase_model import BaseParameters, wheel_matrix  # noqa: E402
 from omnibase_ros.transforms import TransformMessage, parse_joints  # noqa: E402
 from omnibase_sim.description import urdf, wheel_joints  # noqa: E402
-from omnibase_sim.messages import JOINT_NAMES, StateMessages  # noqa: E402
+from omnibase_ros.contract import WHEEL_JOINTS  # noqa: E402
+from omnibase_sim.messages import StateMessages  # noqa: E402
 from omnibase_sim.simulation import Simulation  # noqa: E402
 
 CASES = [
@@ -38,7 +39,7 @@ def test_joints_are_the_wheels_of_joint_states(params: BaseParameters, prefix: s
     robot = _load(params, prefix)
     assert robot.validate()
     assert robot.base_link == prefix + 'base_link'
-    assert robot.actuated_joint_names == [prefix + name for name in JOINT_NAMES]
+    assert robot.actuated_joint_names == [prefix + name for name in WHEEL_JOINTS]
     for name in robot.actuated_joint_names:
         joint = robot.joint_map[name]
         assert joint.type == 'continuous'

@@ -15,10 +15,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from omnibase_ros.contract import CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, ENERGY_TOPIC, ODOM_TOPIC
+
 from .errors import BagError
-from .run_figures import write_figures
 from .metrics import energy_balance, lyapunov_increase, topic_timing, velocity_tracking
 from .reader import BagReader
+from .run_figures import write_figures
 from .series import RunSeries, read_series
 
 __all__ = ['analyze', 'main', 'run_metrics']
@@ -26,7 +28,8 @@ __all__ = ['analyze', 'main', 'run_metrics']
 
 def run_metrics(run: RunSeries, log_times: dict[str, list[int]]) -> dict[str, Any]:
     """The metrics of one run, each None when its series are missing."""
-    odom, cmd, energy, state = (run.get(name) for name in ('odom', 'cmd_vel', 'energy', 'controller_state'))
+    odom, cmd, energy, state = (run.get(name) for name in (ODOM_TOPIC, CMD_VEL_TOPIC, ENERGY_TOPIC,
+                                                            CONTROLLER_STATE_TOPIC))
     return {
         'velocity_tracking': velocity_tracking(odom, cmd) if odom and cmd else None,
         'energy_balance': energy_balance(energy) if energy else None,

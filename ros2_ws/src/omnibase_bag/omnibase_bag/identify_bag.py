@@ -18,6 +18,7 @@ import numpy as np
 from omnibase_model import BaseParameters
 from omnibase_model.exceptions import ParameterError
 from omnibase_model.kinematics import chassis_to_wheel_rates, wheel_rates_to_chassis
+from omnibase_ros.contract import JOINT_STATES_TOPIC, ODOM_TOPIC, WHEEL_TORQUE_CMD_TOPIC
 
 from .errors import BagError
 from .identify import PARAMETER_NAMES, Estimate, IdentificationError, MotionRecord, identify, resimulate
@@ -90,7 +91,7 @@ def motion_record(run: RunSeries, wheel_radius: float, base_radius: float) -> tu
     from the wheel angles, phi = phi_0 + r/(3L) sum(theta_r - theta_r0) (third row of E^-1), and
     x, y by linear interpolation of the odometry.
     """
-    odom, joints, commands = run.get('odom'), run.get('joint_states'), run.get('wheel_torque_cmd')
+    odom, joints, commands = run.get(ODOM_TOPIC), run.get(JOINT_STATES_TOPIC), run.get(WHEEL_TORQUE_CMD_TOPIC)
     if odom is None or joints is None:
         raise IdentificationError('the bag needs odom and joint_states (found: '
                                   f"{', '.join(sorted(run.series)) or 'none'})")

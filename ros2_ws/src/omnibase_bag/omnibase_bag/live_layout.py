@@ -17,6 +17,9 @@ from pathlib import Path
 
 import foxglove.layouts as fl
 
+from omnibase_ros.contract import (CHASSIS_FRAME, CONTROLLER_STATE_TOPIC, ENERGY_TOPIC, FIXED_FRAME, ODOM_TOPIC,
+                                   ROBOT_DESCRIPTION_TOPIC, ROLLING_FORCES_TOPIC, WHEEL_TORQUE_CMD_TOPIC)
+
 __all__ = ['layout', 'layout_json', 'layout_topics', 'main']
 
 _TOPIC = re.compile(r'^(/[A-Za-z0-9_/]*?[A-Za-z0-9_])(?:\.|$)')
@@ -33,29 +36,29 @@ def layout(frame_prefix: str = '', namespace: str = '') -> fl.Layout:
     """The layout for a base whose frames carry ``frame_prefix`` and whose topics are in ``namespace``."""
     ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
     three_d = fl.ThreeDeePanel(title='omnibase', config=fl.ThreeDeeConfig(
-        fixed_frame=frame_prefix + 'odom', follow_tf=frame_prefix + 'base_link', follow_mode='follow-position',
-        layers={'grid': fl.BaseRendererGridLayerSettings(label='ground', frame_id=frame_prefix + 'odom'),
+        fixed_frame=frame_prefix + FIXED_FRAME, follow_tf=frame_prefix + CHASSIS_FRAME, follow_mode='follow-position',
+        layers={'grid': fl.BaseRendererGridLayerSettings(label='ground', frame_id=frame_prefix + FIXED_FRAME),
                 'urdf': fl.BaseRendererUrdfLayerSettings(label='omnibase', source_type='topic',
-                                                         topic=f'{ns}/robot_description', control_mode='transforms')},
-        topics={f'{ns}/odom': fl.BaseRendererPoseTopicSettings(visible=True, type='arrow')}))
+                                                         topic=f'{ns}/{ROBOT_DESCRIPTION_TOPIC}', control_mode='transforms')},
+        topics={f'{ns}/{ODOM_TOPIC}': fl.BaseRendererPoseTopicSettings(visible=True, type='arrow')}))
     path = fl.PlotPanel(title='path in odom (y against x, m)', config=fl.PlotConfig(
-        x_axis_val='custom', x_axis_path=fl.PlotXAxisPath(value=f'{ns}/odom.pose.pose.position.x'),
-        paths=[fl.PlotSeries(value=f'{ns}/odom.pose.pose.position.y', label='y (m)',
+        x_axis_val='custom', x_axis_path=fl.PlotXAxisPath(value=f'{ns}/{ODOM_TOPIC}.pose.pose.position.x'),
+        paths=[fl.PlotSeries(value=f'{ns}/{ODOM_TOPIC}.pose.pose.position.y', label='y (m)',
                              timestamp_method='receiveTime')],
         x_axis_label='x (m)', y_axis_label='y (m)'))
     velocity = _plot('chassis velocity: commanded (after limits) and measured', [
-        (f'{ns}/controller_state.command.linear.x', 'vx*'), (f'{ns}/odom.twist.twist.linear.x', 'vx'),
-        (f'{ns}/controller_state.command.linear.y', 'vy*'), (f'{ns}/odom.twist.twist.linear.y', 'vy'),
-        (f'{ns}/controller_state.command.angular.z', 'wz*'), (f'{ns}/odom.twist.twist.angular.z', 'wz')],
+        (f'{ns}/{CONTROLLER_STATE_TOPIC}.command.linear.x', 'vx*'), (f'{ns}/{ODOM_TOPIC}.twist.twist.linear.x', 'vx'),
+        (f'{ns}/{CONTROLLER_STATE_TOPIC}.command.linear.y', 'vy*'), (f'{ns}/{ODOM_TOPIC}.twist.twist.linear.y', 'vy'),
+        (f'{ns}/{CONTROLLER_STATE_TOPIC}.command.angular.z', 'wz*'), (f'{ns}/{ODOM_TOPIC}.twist.twist.angular.z', 'wz')],
         'm/s, rad/s')
     energy = _plot('energy: H and the supplied energy', [
-        (f'{ns}/energy.hamiltonian', 'H'), (f'{ns}/energy.supplied_energy', 'supplied'),
-        (f'{ns}/energy.dissipated_energy', 'dissipated')], 'J')
-    lyapunov = _plot('Lyapunov function V', [(f'{ns}/controller_state.lyapunov', 'V')], 'J')
+        (f'{ns}/{ENERGY_TOPIC}.hamiltonian', 'H'), (f'{ns}/{ENERGY_TOPIC}.supplied_energy', 'supplied'),
+        (f'{ns}/{ENERGY_TOPIC}.dissipated_energy', 'dissipated')], 'J')
+    lyapunov = _plot('Lyapunov function V', [(f'{ns}/{CONTROLLER_STATE_TOPIC}.lyapunov', 'V')], 'J')
     rolling = _plot('rolling forces lambda = r F_r', [
-        (f'{ns}/rolling_forces.multiplier[{i}]', f'lambda_{i + 1}') for i in range(3)], 'N m')
+        (f'{ns}/{ROLLING_FORCES_TOPIC}.multiplier[{i}]', f'lambda_{i + 1}') for i in range(3)], 'N m')
     torques = _plot('wheel torques', [
-        (f'{ns}/wheel_torque_cmd.torque[{i}]', f'tau_{i + 1} command') for i in range(3)], 'N m')
+        (f'{ns}/{WHEEL_TORQUE_CMD_TOPIC}.torque[{i}]', f'tau_{i + 1} command') for i in range(3)], 'N m')
     right = fl.SplitContainer(direction='column', items=[
         fl.SplitItem(content=panel) for panel in (velocity, energy, lyapunov, rolling, torques)])
     left = fl.SplitContainer(direction='column', items=[fl.SplitItem(proportion=2, content=three_d),

@@ -26,6 +26,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
 from rclpy.serialization import deserialize_message
 
+from omnibase_ros.contract import (CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, JOINT_STATES_TOPIC, ODOM_TOPIC,
+                                   ROBOT_DESCRIPTION_TOPIC, STATE_TOPICS, TF_TOPIC, WHEEL_TORQUE_CMD_TOPIC)
 from omnibase_ros.entry_point import run_node
 from omnibase_ros.parameters import ParameterSpec, ParameterValueError, declare_parameters
 
@@ -36,9 +38,8 @@ from .topic_follower import TopicFollower, TopicTap, resolve_topics
 
 __all__ = ['LIVE_TOPICS', 'LIVE_VIEW_PARAMETERS', 'LiveView', 'main']
 
-LIVE_TOPICS = ('/tf robot_description odom joint_states energy rolling_forces controller_state cmd_vel '
-               'wheel_torque_cmd')
-TF_TOPIC = '/tf'
+LIVE_TOPICS = ' '.join((TF_TOPIC, ROBOT_DESCRIPTION_TOPIC, *STATE_TOPICS, CONTROLLER_STATE_TOPIC, CMD_VEL_TOPIC,
+                        WHEEL_TORQUE_CMD_TOPIC))
 _THROTTLE_S = 5.0
 _BATCH_PAUSE_S = 0.01  # s between takes while messages come: batches of a state period, unseen in a view
 
@@ -78,7 +79,7 @@ class LiveView(Node):
         self.params = declare_parameters(self, LIVE_VIEW_PARAMETERS)
         self._wanted = resolve_topics(self, self.params['topics'])
         self._odom, self._joint_states, self._description = (
-            self.resolve_topic_name(name) for name in ('odom', 'joint_states', 'robot_description'))
+            self.resolve_topic_name(name) for name in (ODOM_TOPIC, JOINT_STATES_TOPIC, ROBOT_DESCRIPTION_TOPIC))
         self._sources = {self._odom: 'nav_msgs/msg/Odometry', self._joint_states: 'sensor_msgs/msg/JointState',
                          self._description: 'std_msgs/msg/String'}  # of the derived /tf
         self._definitions = DefinitionSource(fallback_texts={TF_MESSAGE: TF_MESSAGE_TEXT})

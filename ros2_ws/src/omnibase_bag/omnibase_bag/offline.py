@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 from omnibase_model import BaseParameters, MidpointIntegrator, chassis_to_world, mass_matrix, output, world_to_chassis
 from omnibase_model.pid import PidGains, WheelVelocityPid
+from omnibase_ros.contract import CONTROLLER_STATE_TOPIC, JOINT_STATES_TOPIC, ODOM_TOPIC, WHEEL_TORQUE_CMD_TOPIC
 
 from .errors import BagError
 from .series import RunSeries, Series
@@ -65,7 +66,7 @@ def _aligned(series: Series, times: NDArray[np.int64], name: str) -> NDArray[np.
 
 def replay_model(run: RunSeries, params: BaseParameters, physics_rate: int, publish_rate: int) -> ModelReplay:
     """Integrate the recorded applied torques from the first recorded state (a run without disturbance)."""
-    odom, joints = run.get('odom'), run.get('joint_states')
+    odom, joints = run.get(ODOM_TOPIC), run.get(JOINT_STATES_TOPIC)
     if odom is None or joints is None or not {'position', 'effort'} <= joints.values.keys():
         raise BagError('the model replay needs odom and joint_states with positions and efforts')
     rows = _aligned(joints, odom.stamp_ns, 'odom')
@@ -94,7 +95,8 @@ def replay_model(run: RunSeries, params: BaseParameters, physics_rate: int, publ
 def replay_pid(run: RunSeries, gains: PidGains, torque_limit: float, anti_windup: bool,
                derivative_time_constant: float, first_dt: float) -> PidReplay:
     """The PID law on the recorded references and measured rates; dt from the stamps after the first."""
-    state, joints, commands = run.get('controller_state'), run.get('joint_states'), run.get('wheel_torque_cmd')
+    state, joints, commands = (run.get(CONTROLLER_STATE_TOPIC), run.get(JOINT_STATES_TOPIC),
+                               run.get(WHEEL_TORQUE_CMD_TOPIC))
     if state is None or joints is None or commands is None or 'velocity' not in joints.values:
         raise BagError('the control-law replay needs controller_state, joint_states with velocities and '
                        'wheel_torque_cmd')

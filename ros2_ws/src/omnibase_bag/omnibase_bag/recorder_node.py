@@ -17,6 +17,8 @@ from pathlib import Path
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from omnibase_ros.contract import (CLOCK_TOPIC, CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, DISTURBANCE_TOPIC,
+                                   STATE_TOPICS, WHEEL_TORQUE_CMD_TOPIC)
 from omnibase_ros.entry_point import run_node
 from omnibase_ros.parameters import ParameterSpec, declare_parameters
 from omnibase_ros.realtime import prioritize_middleware_threads
@@ -30,8 +32,8 @@ from .writer import COMPRESSIONS, BagWriter
 
 __all__ = ['DEFAULT_TOPICS', 'RECORDER_PARAMETERS', 'Recorder', 'main']
 
-DEFAULT_TOPICS = ('/clock cmd_vel joint_states odom energy rolling_forces wheel_torque_cmd '
-                  'controller_state disturbance')
+DEFAULT_TOPICS = ' '.join((CLOCK_TOPIC, CMD_VEL_TOPIC, *STATE_TOPICS, WHEEL_TORQUE_CMD_TOPIC, CONTROLLER_STATE_TOPIC,
+                           DISTURBANCE_TOPIC))
 
 RECORDER_PARAMETERS = (
     ParameterSpec('output', str, '', 'bag directory to create; empty: rosbag2_YYYY_MM_DD-HH_MM_SS '

@@ -28,6 +28,7 @@ from rclpy.publisher import Publisher
 from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 
+from omnibase_ros.contract import CLOCK_TOPIC
 from omnibase_ros.conversions import time_from_ns, time_to_ns
 from omnibase_ros.entry_point import run_node, shutdown_trigger
 from omnibase_ros.parameters import ParameterSpec, declare_parameters
@@ -41,7 +42,6 @@ from .rclpy_qos import publisher_qos
 
 __all__ = ['REPLAY_PARAMETERS', 'Replay', 'due_time', 'main']
 
-CLOCK_TOPIC = '/clock'
 _ACK_TIMEOUT = Duration(seconds=5.0)
 _POLL = 0.05  # s between looks for subscribers
 

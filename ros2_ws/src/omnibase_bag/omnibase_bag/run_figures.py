@@ -13,6 +13,9 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 
+from omnibase_ros.contract import (CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, ENERGY_TOPIC,  # noqa: E402
+                                   JOINT_STATES_TOPIC, ODOM_TOPIC, ROLLING_FORCES_TOPIC, WHEEL_TORQUE_CMD_TOPIC)
+
 from .metrics import commanded_twist, energy_residual, net_supplied_energy  # noqa: E402
 from .series import Array, RunSeries  # noqa: E402
 
@@ -23,7 +26,7 @@ _AXES = ('v_x (m/s)', 'v_y (m/s)', 'omega_z (rad/s)')
 
 
 def _path(run: RunSeries, t0: float, figure) -> None:
-    odom = run.get('odom')
+    odom = run.get(ODOM_TOPIC)
     axes = figure.subplots()
     axes.plot(odom['position'][:, 0], odom['position'][:, 1], label='odom')
     axes.plot(*odom['position'][0], 'go', label='start')
@@ -47,7 +50,7 @@ def _stacked(figure, title: str, ylabels: Sequence[str], curves: Sequence[tuple[
 
 
 def _velocity(run: RunSeries, t0: float, figure) -> None:
-    odom, cmd = run.get('odom'), run.get('cmd_vel')
+    odom, cmd = run.get(ODOM_TOPIC), run.get(CMD_VEL_TOPIC)
     curves = []
     if cmd is not None:
         valid, commanded = commanded_twist(odom, cmd)
@@ -57,7 +60,7 @@ def _velocity(run: RunSeries, t0: float, figure) -> None:
 
 
 def _torques(run: RunSeries, t0: float, figure) -> None:
-    command, joints = run.get('wheel_torque_cmd'), run.get('joint_states')
+    command, joints = run.get(WHEEL_TORQUE_CMD_TOPIC), run.get(JOINT_STATES_TOPIC)
     curves = []
     if command is not None:
         curves.append((command.t - t0, command['torque'], 'commanded', True))
@@ -67,7 +70,7 @@ def _torques(run: RunSeries, t0: float, figure) -> None:
 
 
 def _energy(run: RunSeries, t0: float, figure) -> None:
-    energy = run.get('energy')
+    energy = run.get(ENERGY_TOPIC)
     t = energy.t - t0
     net = net_supplied_energy(energy)
     top, bottom = figure.subplots(2, 1, sharex=True)
@@ -81,14 +84,14 @@ def _energy(run: RunSeries, t0: float, figure) -> None:
 
 
 def _lyapunov(run: RunSeries, t0: float, figure) -> None:
-    state = run.get('controller_state')
+    state = run.get(CONTROLLER_STATE_TOPIC)
     axes = figure.subplots()
     axes.plot(state.t - t0, state['lyapunov'])
     axes.set(xlabel='time (s)', ylabel='V (J)', title='Lyapunov function V of the velocity loop')
 
 
 def _rolling_forces(run: RunSeries, t0: float, figure) -> None:
-    forces = run.get('rolling_forces')
+    forces = run.get(ROLLING_FORCES_TOPIC)
     axes = figure.subplots()
     for i, wheel in enumerate(_WHEELS):
         axes.plot(forces.t - t0, forces['traction_force'][:, i], label=wheel)
@@ -97,12 +100,12 @@ def _rolling_forces(run: RunSeries, t0: float, figure) -> None:
 
 
 FIGURES: dict[str, tuple[tuple[str, ...], Callable]] = {
-    'path': (('odom',), _path),
-    'velocity': (('odom',), _velocity),
-    'torques': (('wheel_torque_cmd|joint_states',), _torques),
-    'energy': (('energy',), _energy),
-    'lyapunov': (('controller_state',), _lyapunov),
-    'rolling_forces': (('rolling_forces',), _rolling_forces),
+    'path': ((ODOM_TOPIC,), _path),
+    'velocity': ((ODOM_TOPIC,), _velocity),
+    'torques': ((f'{WHEEL_TORQUE_CMD_TOPIC}|{JOINT_STATES_TOPIC}',), _torques),
+    'energy': ((ENERGY_TOPIC,), _energy),
+    'lyapunov': ((CONTROLLER_STATE_TOPIC,), _lyapunov),
+    'rolling_forces': ((ROLLING_FORCES_TOPIC,), _rolling_forces),
 }
 """Figure name -> (series it needs, ``a|b`` meaning either; drawing function)."""
 

@@ -14,27 +14,26 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from omnibase_ros.contract import (CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, ENERGY_TOPIC, FIXED_FRAME,
+                                   JOINT_STATES_TOPIC, ODOM_TOPIC, ROLLING_FORCES_TOPIC, WHEEL_TORQUE_CMD_TOPIC)
 from omnibase_ros.conversions import quaternion_to_yaw, time_to_ns
 
 from .errors import BagError
 from .message_types import decode
 from .reader import BagReader, TopicSummary
 
-__all__ = ['CONTRACT_TOPICS', 'FIXED_FRAME', 'RunSeries', 'Series', 'find_topics', 'read_series']
-
-FIXED_FRAME = 'odom'
-"""REP 105's fixed frame: commands in it are fixed-frame velocities."""
+__all__ = ['CONTRACT_TOPICS', 'RunSeries', 'Series', 'find_topics', 'read_series']
 
 Array = NDArray[np.float64]
 
 CONTRACT_TOPICS: Mapping[str, tuple[str, ...]] = {
-    'odom': ('nav_msgs/msg/Odometry',),
-    'cmd_vel': ('geometry_msgs/msg/TwistStamped', 'geometry_msgs/msg/Twist'),
-    'wheel_torque_cmd': ('omnibase_msgs/msg/WheelTorqueCommand',),
-    'joint_states': ('sensor_msgs/msg/JointState',),
-    'energy': ('omnibase_msgs/msg/EnergyState',),
-    'controller_state': ('omnibase_msgs/msg/ControllerState',),
-    'rolling_forces': ('omnibase_msgs/msg/RollingForces',),
+    ODOM_TOPIC: ('nav_msgs/msg/Odometry',),
+    CMD_VEL_TOPIC: ('geometry_msgs/msg/TwistStamped', 'geometry_msgs/msg/Twist'),
+    WHEEL_TORQUE_CMD_TOPIC: ('omnibase_msgs/msg/WheelTorqueCommand',),
+    JOINT_STATES_TOPIC: ('sensor_msgs/msg/JointState',),
+    ENERGY_TOPIC: ('omnibase_msgs/msg/EnergyState',),
+    CONTROLLER_STATE_TOPIC: ('omnibase_msgs/msg/ControllerState',),
+    ROLLING_FORCES_TOPIC: ('omnibase_msgs/msg/RollingForces',),
 }
 """Contract name -> accepted types, of the topics the analysis uses."""
 
@@ -168,11 +167,11 @@ def _rolling_forces(topic: str, rows: list) -> Series:
 
 
 _EXTRACT = {
-    'odom': _odom,
-    'cmd_vel': _cmd_vel,
-    'wheel_torque_cmd': _torque,
-    'joint_states': _joint_states,
-    'energy': _energy,
-    'controller_state': _controller_state,
-    'rolling_forces': _rolling_forces,
+    ODOM_TOPIC: _odom,
+    CMD_VEL_TOPIC: _cmd_vel,
+    WHEEL_TORQUE_CMD_TOPIC: _torque,
+    JOINT_STATES_TOPIC: _joint_states,
+    ENERGY_TOPIC: _energy,
+    CONTROLLER_STATE_TOPIC: _controller_state,
+    ROLLING_FORCES_TOPIC: _rolling_forces,
 }

@@ -16,6 +16,7 @@ from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
+from omnibase_ros.contract import CLOCK_TOPIC
 
 
 def _nodes(context, *args, **kwargs):
@@ -26,7 +27,7 @@ def _nodes(context, *args, **kwargs):
     remappings = []
     if namespace:
         common['frame_prefix'] = namespace + '/'
-        remappings = [('/clock', 'clock')]
+        remappings = [(CLOCK_TOPIC, CLOCK_TOPIC.lstrip('/'))]
 
     def params(package: str, name: str) -> list:
         files = [FindPackageShare(package).perform(context) + f'/config/{name}.yaml']

@@ -22,6 +22,8 @@ from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 from omnibase_control.scenario import Scenario, load_scenario, resolve_scenario
+from omnibase_ros.contract import (CLOCK_TOPIC, CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, ENERGY_TOPIC,
+                                   JOINT_STATES_TOPIC, ODOM_TOPIC, ROLLING_FORCES_TOPIC, WHEEL_TORQUE_CMD_TOPIC)
 from omnibase_ros.processes import NodeProcess
 from omnibase_ros.spinning import call_until_answered, spin_until
 
@@ -31,11 +33,10 @@ EXECUTABLES = {SIMULATOR: ('omnibase_sim', 'simulator'), CONTROLLER: ('omnibase_
 """Each node's package and executable; the order is that of the last actions at the end of a run:
 the simulator first, so that the recorder sees the last messages, the recorder last."""
 
-SUBSCRIBERS = {
-    '/clock': (PLAYER, RECORDER), '/joint_states': (CONTROLLER, RECORDER), '/odom': (CONTROLLER, RECORDER),
-    '/energy': (RECORDER,), '/rolling_forces': (RECORDER,), '/cmd_vel': (CONTROLLER, RECORDER),
-    '/wheel_torque_cmd': (SIMULATOR, RECORDER), '/controller_state': (RECORDER,),
-}
+SUBSCRIBERS = {'/' + topic.lstrip('/'): nodes for topic, nodes in (
+    (CLOCK_TOPIC, (PLAYER, RECORDER)), (JOINT_STATES_TOPIC, (CONTROLLER, RECORDER)), (ODOM_TOPIC, (CONTROLLER, RECORDER)),
+    (ENERGY_TOPIC, (RECORDER,)), (ROLLING_FORCES_TOPIC, (RECORDER,)), (CMD_VEL_TOPIC, (CONTROLLER, RECORDER)),
+    (WHEEL_TORQUE_CMD_TOPIC, (SIMULATOR, RECORDER)), (CONTROLLER_STATE_TOPIC, (RECORDER,)))}
 """Who must be subscribed to what before the simulator resumes: the bag then starts at t = 0."""
 
 EXECUTOR_NAMES = ('static', 'single', 'multi')

@@ -28,6 +28,7 @@ from omnibase_bag.reader import BagReader
 from omnibase_bag.run_parameters import write_run_parameters
 from omnibase_bag.series import read_series
 from omnibase_control.scenario import ScenarioError
+from omnibase_ros.contract import CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, STATE_TOPICS, WHEEL_TORQUE_CMD_TOPIC
 from omnibase_ros.spinning import call_until_answered
 
 from .cli import OneLineParser
@@ -88,13 +89,12 @@ def _check(output: Path) -> None:
     run = read_series(BagReader(output))
     if run.missing:
         raise BagError(f"{output}: no {', '.join(run.missing)}")
-    if np.any(run.get('cmd_vel')['twist'][0]) and not np.any(run.get('controller_state')['command'][0]):
+    if np.any(run.get(CMD_VEL_TOPIC)['twist'][0]) and not np.any(run.get(CONTROLLER_STATE_TOPIC)['command'][0]):
         raise BagError(f'{output}: the controller answered t = 0 without the first command or pose')
     period = 10**9 // PUBLISH_RATE
-    end = int(run.get('cmd_vel').stamp_ns.max())
+    end = int(run.get(CMD_VEL_TOPIC).stamp_ns.max())
     expected = np.arange(0, end + 1, period)
-    for name in ('odom', 'joint_states', 'energy', 'rolling_forces', 'cmd_vel', 'wheel_torque_cmd',
-                 'controller_state'):
+    for name in (*STATE_TOPICS, CMD_VEL_TOPIC, WHEEL_TORQUE_CMD_TOPIC, CONTROLLER_STATE_TOPIC):
         stamps = np.unique(run.get(name).stamp_ns)
         if not np.array_equal(stamps[stamps <= end], expected):
             raise BagError(f'{output}: {name} lacks control periods between t = 0 and the last command')

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import yaml
 
-from .velocity_commands import CHASSIS_FRAME, FIXED_FRAME
+from omnibase_ros.contract import CHASSIS_FRAME, FIXED_FRAME
 
 __all__ = ['Scenario', 'ScenarioError', 'Segment', 'load_scenario', 'parse_scenario', 'resolve_scenario']
 

@@ -28,12 +28,12 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMessage
 
+from omnibase_ros.contract import CHASSIS_FRAME, CLOCK_TOPIC, CMD_VEL_TOPIC
 from omnibase_ros.conversions import time_from_ns, time_to_ns
 from omnibase_ros.entry_point import run_node
 from omnibase_ros.parameters import ParameterSpec, declare_parameters
 from omnibase_ros.qos import STREAM_DEPTH
 
-from .velocity_commands import CHASSIS_FRAME
 from .scenario import load_scenario, resolve_scenario
 
 __all__ = ['PLAYER_PARAMETERS', 'ScenarioPlayer', 'main']
@@ -82,10 +82,10 @@ class ScenarioPlayer(Node):
         self._last_period: int | None = None
         self._done = False
         self._last_msg: Twist | TwistStamped | None = None
-        self._publisher = self.create_publisher(TwistStamped if self._stamped else Twist, 'cmd_vel', STREAM_DEPTH)
+        self._publisher = self.create_publisher(TwistStamped if self._stamped else Twist, CMD_VEL_TOPIC, STREAM_DEPTH)
         if v['lockstep']:
             qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-            self._clock_sub = self.create_subscription(ClockMessage, '/clock', self._on_clock, qos)
+            self._clock_sub = self.create_subscription(ClockMessage, CLOCK_TOPIC, self._on_clock, qos)
         else:
             self.create_timer(1.0 / v['rate'], self._on_timer)
         self._lockstep = v['lockstep']

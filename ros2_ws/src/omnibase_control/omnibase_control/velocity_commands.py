@@ -13,11 +13,11 @@ import math
 import numbers
 from typing import NamedTuple
 
-__all__ = ['CHASSIS_FRAME', 'FIXED_FRAME', 'CommandBuffer', 'Refusal', 'VelocityCommand', 'command_problem',
+from omnibase_ros.contract import CHASSIS_FRAME, FIXED_FRAME
+
+__all__ = ['CommandBuffer', 'Refusal', 'VelocityCommand', 'command_problem',
            'velocity_problem']
 
-CHASSIS_FRAME = 'base_link'
-FIXED_FRAME = 'odom'
 
 
 class VelocityCommand(NamedTuple):
@@ -26,7 +26,7 @@ class VelocityCommand(NamedTuple):
     stamp_ns: int
     """Time the command holds from (ns, on the controller's time line)."""
     frame: str
-    """:data:`CHASSIS_FRAME` or :data:`FIXED_FRAME`."""
+    """:data:`~omnibase_ros.contract.CHASSIS_FRAME` or :data:`~omnibase_ros.contract.FIXED_FRAME`."""
     velocity: tuple[float, float, float]
     """[vx (m/s), vy (m/s), wz (rad/s)] in ``frame``."""
 

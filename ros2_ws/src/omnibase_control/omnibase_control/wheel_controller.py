@@ -51,11 +51,11 @@ from omnibase_model.newton import mass_matrix
 from omnibase_model.base_parameters import BaseParameters
 from omnibase_model.pid import (PidGains, PidOutput, ScalarWheelVelocityPid, WheelVelocityPid, lyapunov,
                                 reference_from_chassis, reference_from_world)
+from omnibase_ros.contract import CHASSIS_FRAME, FIXED_FRAME
 
 from .command_limits import (AccelerationLimiter, CommandLimits, clip_velocity, clipped_velocity, limited_step,
                              scale_to_wheel_speed, scaled_to_wheel_speed)
-from .velocity_commands import (CHASSIS_FRAME, FIXED_FRAME, CommandBuffer, Refusal, VelocityCommand, command_problem,
-                       velocity_problem)
+from .velocity_commands import CommandBuffer, Refusal, VelocityCommand, command_problem, velocity_problem
 
 Array = NDArray[np.float64]
 Triple = tuple[float, float, float]

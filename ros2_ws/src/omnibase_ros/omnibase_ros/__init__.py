@@ -1,5 +1,10 @@
 """ROS plumbing shared by the omnibase nodes.
 
+- :mod:`omnibase_ros.contract`: the topic, frame and joint names the nodes agree on (no ROS).
+- :mod:`omnibase_ros.physical_parameters`: the base's physical parameters as declared parameters,
+  one table for the simulator and the controller.
+- :mod:`omnibase_ros.realtime`: SCHED_FIFO for a physics thread, a node's threads or the
+  middleware's.
 - :mod:`omnibase_ros.parameters`: parameters declared once from a table of specs, with
   descriptors (description, range, read-only) and a validating set-parameters callback.
 - :mod:`omnibase_ros.entry_point`: ``main()`` for a node: clean shutdown on SIGINT/SIGTERM with

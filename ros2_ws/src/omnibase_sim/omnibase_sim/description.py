@@ -17,30 +17,23 @@ from __future__ import annotations
 import math
 
 from omnibase_model import BaseParameters, wheel_matrix
+from omnibase_ros.contract import CHASSIS_FRAME, WHEEL_JOINTS, wheel_link
 from omnibase_ros.transforms import Joint
 
-from .messages import JOINT_NAMES
+__all__ = ['ROLLERS_PER_WHEEL', 'urdf', 'wheel_joints']
 
-__all__ = ['BASE_LINK', 'ROLLERS_PER_WHEEL', 'urdf', 'wheel_joints', 'wheel_link']
-
-BASE_LINK = 'base_link'
 ROLLERS_PER_WHEEL = 10
 _WHEEL_AXIS = (-1.0, 0.0, 0.0)  # in the joint frame: the inward radial direction
-
-
-def wheel_link(joint_name: str) -> str:
-    """The link a wheel joint turns (``wheel_1_joint`` -> ``wheel_1_link``)."""
-    return joint_name.removesuffix('_joint') + '_link'
 
 
 def wheel_joints(params: BaseParameters, frame_prefix: str = '') -> tuple[Joint, ...]:
     """The three continuous wheel joints in the order of E, from E itself (1)."""
     r = params.wheel_radius
     joints = []
-    for name, row in zip(JOINT_NAMES, wheel_matrix(params)):
+    for name, row in zip(WHEEL_JOINTS, wheel_matrix(params)):
         dx, dy, distance = r * row[0], r * row[1], r * row[2]  # d_i and L from V_r = r E eta (1)
         alpha = math.atan2(-dx, dy)
-        joints.append(Joint(frame_prefix + name, frame_prefix + BASE_LINK, frame_prefix + wheel_link(name),
+        joints.append(Joint(frame_prefix + name, frame_prefix + CHASSIS_FRAME, frame_prefix + wheel_link(name),
                             (distance * math.cos(alpha), distance * math.sin(alpha), r), (0.0, 0.0, alpha),
                             _WHEEL_AXIS))
     return tuple(joints)
@@ -94,7 +87,7 @@ def urdf(params: BaseParameters, frame_prefix: str = '') -> str:
         '  <material name="hub"><color rgba="0.2 0.2 0.2 1"/></material>\n',
         '  <material name="spoke"><color rgba="0.95 0.6 0.1 1"/></material>\n',
         '  <material name="roller"><color rgba="0.6 0.6 0.6 1"/></material>\n',
-        f'  <link name="{frame_prefix}{BASE_LINK}">\n',
+        f'  <link name="{frame_prefix}{CHASSIS_FRAME}">\n',
         _visual(_cylinder(chassis_radius, chassis_height), (0, 0, r), (0, 0, 0), 'chassis'),
         _visual(_box(0.3 * L, 0.15 * L, 0.2 * r), (chassis_radius - 0.15 * L, 0, r + 0.5 * chassis_height + 0.1 * r),
                 (0, 0, 0), 'spoke'),

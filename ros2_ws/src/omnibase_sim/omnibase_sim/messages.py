@@ -11,13 +11,12 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 from omnibase_ros.cdr import ENCAPSULATION, CdrLayout
+from omnibase_ros.contract import CHASSIS_FRAME, FIXED_FRAME, wheel_joint_names
 from omnibase_ros.transforms import Joint, TransformMessage
+
 from .simulation import Snapshot
 
-__all__ = ['JOINT_NAMES', 'StateMessages', 'StatePayloads', 'clock_bytes', 'covariance_matrix']
-
-JOINT_NAMES = ('wheel_1_joint', 'wheel_2_joint', 'wheel_3_joint')
-"""Wheel joints in the order of E."""
+__all__ = ['StateMessages', 'StatePayloads', 'clock_bytes', 'covariance_matrix']
 
 _CLOCK = CdrLayout().stamp().build()  # rosgraph_msgs/Clock
 
@@ -55,7 +54,7 @@ class StateMessages:
 
     def __init__(self, frame_prefix: str, pose_covariance: Sequence[float],
                  twist_covariance: Sequence[float], wheel_joints: Sequence[Joint] = ()) -> None:
-        odom_frame, base_frame = frame_prefix + 'odom', frame_prefix + 'base_link'
+        odom_frame, base_frame = frame_prefix + FIXED_FRAME, frame_prefix + CHASSIS_FRAME
 
         layout = CdrLayout().stamp()  # nav_msgs/Odometry
         self._odometry_frames = (*layout.string(odom_frame), *layout.string(base_frame))
@@ -63,9 +62,10 @@ class StateMessages:
         self.set_covariances(pose_covariance, twist_covariance)
 
         layout = CdrLayout().stamp()  # sensor_msgs/JointState
-        names = (*layout.string(''), *layout.count(len(JOINT_NAMES)))
-        for name in JOINT_NAMES:
-            names += layout.string(frame_prefix + name)
+        joints = wheel_joint_names(frame_prefix)
+        names = (*layout.string(''), *layout.count(len(joints)))
+        for name in joints:
+            names += layout.string(name)
         self._joint_names = names
         for _ in ('position', 'velocity', 'effort'):
             layout.count(3)

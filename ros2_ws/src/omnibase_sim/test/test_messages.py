@@ -19,7 +19,8 @@ from rclpy.serialization import deserialize_message, serialize_message  # noqa: 
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
-from omnibase_sim.messages import JOINT_NAMES, StateMessages, clock_bytes  # noqa: E402
+from omnibase_ros.contract import WHEEL_JOINTS  # noqa: E402
+from omnibase_sim.messages import StateMessages, clock_bytes  # noqa: E402
 from omnibase_sim.simulation import Simulation  # noqa: E402
 
 POSE_COVARIANCE = [1e-3, 2e-3, 1e6, 1e6, 1e6, 3e-3]
@@ -63,7 +64,7 @@ def _expected(snap, prefix: str) -> dict[str, object]:
     odom.pose.covariance = np.diag(POSE_COVARIANCE).ravel()
     odom.twist.twist.linear.x, odom.twist.twist.linear.y, odom.twist.twist.angular.z = seen.twist
     odom.twist.covariance = np.diag(TWIST_COVARIANCE).ravel()
-    joints = JointState(name=[prefix + n for n in JOINT_NAMES], position=snap.wheel_angles,
+    joints = JointState(name=[prefix + n for n in WHEEL_JOINTS], position=snap.wheel_angles,
                         velocity=list(seen.wheel_rates), effort=snap.torque)
     _stamp(joints, snap.time_ns)
     energy = EnergyState(hamiltonian=seen.hamiltonian, supplied_power=seen.supplied_power,
