@@ -1,7 +1,7 @@
 # Parameters of `ros2 run omnibase_bag recorder` (omnibase_bag/recorder_node.py declares them, with
 # ranges).  All are read-only: they are fixed when the recorder starts.
 #   ros2 run omnibase_bag recorder --ros-args --params-file $(ros2 pkg prefix omnibase_bag)/share/omnibase_bag/config/recorder.yaml
-recorder:
+/**/recorder:
   ros__parameters:
     # Bag directory to create; empty: rosbag2_YYYY_MM_DD-HH_MM_SS in the working directory.
     output: ''

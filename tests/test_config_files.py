@@ -1,0 +1,61 @@
+"""Every package's ``config/*.yaml`` reaches its node when the node runs under a namespace.
+
+Each file is given, unchanged, to the installed node started with ``-r __ns:=/robot1``, followed by
+a second file under the same key that changes one value; a parameter client then reads every
+value of the file back from ``/robot1/<node>``, and the changed one.  A file keyed ``recorder:``
+instead of ``/**/recorder:`` matches no namespaced node: the changed value then reads back as the
+default and the test fails.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from ros_harness import ROOT, NodeProcess, call_until_answered
+
+CONFIG_FILES = sorted((ROOT / 'ros2_ws' / 'src').glob('*/config/*.yaml'))
+NAMESPACE = '/robot1'
+
+
+def _changed(node: str, tmp_path: Path) -> tuple[str, Any]:
+    """The one value set apart from the file's, per node: each differs from its default."""
+    return {'simulator': ('start_paused', True), 'controller': ('cmd_vel_timeout', 0.75),
+            'recorder': ('output', str(tmp_path / 'bag'))}[node]
+
+
+def _section(path: Path) -> tuple[str, dict[str, Any]]:
+    document = yaml.safe_load(path.read_text())
+    assert len(document) == 1, f'{path}: one node section expected, got {list(document)}'
+    (key, section), = document.items()
+    return key, section['ros__parameters']
+
+
+def test_every_config_file_is_covered() -> None:
+    assert {path.stem for path in CONFIG_FILES} == {'simulator', 'controller', 'recorder'}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('path', CONFIG_FILES, ids=lambda path: path.stem)
+def test_config_file_reaches_the_namespaced_node(path: Path, tmp_path: Path, test_node) -> None:
+    from rclpy.parameter import parameter_value_to_python
+    from rclpy.parameter_client import AsyncParameterClient
+    key, values = _section(path)
+    node = key.rsplit('/', 1)[-1]
+    name, value = _changed(node, tmp_path)
+    assert values[name] != value, f'{path}: {name} is already {value!r}'
+    override = tmp_path / 'override.yaml'
+    override.write_text(yaml.safe_dump({key: {'ros__parameters': {name: value}}}))
+    package = path.parent.parent.name
+    args = ['--ros-args', '--params-file', str(path), '--params-file', str(override), '-r', f'__ns:={NAMESPACE}']
+    with NodeProcess(package, node, args=args) as process:
+        client = AsyncParameterClient(test_node, f'{NAMESPACE}/{node}')
+        assert client.wait_for_services(timeout_sec=60.0), process.output()
+        names = sorted({*values, name})
+        response = call_until_answered(test_node, lambda: client.get_parameters(names))
+        assert response is not None, process.output()
+        read = dict(zip(names, map(parameter_value_to_python, response.values)))
+    assert read[name] == value, f'{path}: {name} did not reach {NAMESPACE}/{node}'
+    assert {n: read[n] for n in values if n != name} == {n: v for n, v in values.items() if n != name}
