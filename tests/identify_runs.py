@@ -99,7 +99,6 @@ def write_run(directory: Path, params: BaseParameters, snapshots: list[Snapshot]
             bag.write(channel['wheel_torque_cmd'], stamp, _torque_command(stamp, torque), stamp)
     if run_parameters:
         simulator = {**dataclasses.asdict(params), 'physics_rate': PHYSICS_RATE, 'publish_rate': PUBLISH_RATE}
-        simulator.pop('max_wheel_torque')
         write_run_parameters(directory, {'simulator': simulator}, 'written by tests/identify_runs.py')
     return directory
 

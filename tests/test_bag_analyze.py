@@ -114,6 +114,25 @@ def test_metrics_and_figures_of_a_complete_run(tmp_path: Path) -> None:
         assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and png.stat().st_size > 10_000
 
 
+def test_metrics_read_back_as_named_results(tmp_path: Path) -> None:
+    """metrics.json keeps its keys, and RunMetrics reads it back field for field."""
+    from omnibase_bag.metrics import RunMetrics
+    _write_run(tmp_path / 'run', ALL)
+    assert _analyze(tmp_path / 'run', tmp_path / 'out').returncode == 0
+    path = tmp_path / 'out' / 'metrics.json'
+    document = json.loads(path.read_text())
+    assert list(document) == ['velocity_tracking', 'energy_balance', 'lyapunov', 'topics', 'missing_topics', 'bag',
+                              'figures']
+    assert list(document['velocity_tracking']) == ['rms_vx', 'rms_vy', 'rms_wz', 'samples']
+    assert list(document['lyapunov']) == ['max_increase', 'at_time', 'increases', 'max_increase_zero_command']
+    metrics = RunMetrics.read(path)
+    assert metrics.to_json() == document
+    assert metrics.velocity_tracking.rms_vx == document['velocity_tracking']['rms_vx']
+    assert metrics.energy_balance.max_abs_residual == document['energy_balance']['max_abs_residual']
+    assert metrics.lyapunov.increases == 1 and metrics.topics['/robot/odom'].count == N
+    assert metrics.missing_topics == () and metrics.figures == document['figures']
+
+
 @pytest.mark.parametrize('namespace', ['robot', '/robot', '/robot/'])
 def test_a_namespace_is_found_with_or_without_its_slashes(tmp_path: Path, namespace: str) -> None:
     _write_run(tmp_path / 'run', {'odom', 'cmd_vel'})

@@ -9,16 +9,15 @@ A file that is not a readable ROS 2 bag ends the command with one line and exit 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
-import math
 import sys
 from pathlib import Path
-from typing import Any
 
 from omnibase_ros.contract import CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, ENERGY_TOPIC, ODOM_TOPIC
 
 from .errors import BagError
-from .metrics import energy_balance, lyapunov_increase, topic_timing, velocity_tracking
+from .metrics import RunMetrics, energy_balance, lyapunov_increase, topic_timing, velocity_tracking
 from .reader import BagReader
 from .run_figures import write_figures
 from .series import RunSeries, read_series
@@ -26,20 +25,17 @@ from .series import RunSeries, read_series
 __all__ = ['analyze', 'main', 'run_metrics']
 
 
-def run_metrics(run: RunSeries, log_times: dict[str, list[int]]) -> dict[str, Any]:
-    """The metrics of one run, each None when its series are missing."""
+def run_metrics(run: RunSeries, log_times: dict[str, list[int]]) -> RunMetrics:
+    """The metrics of one run, each None when its series are missing (no bag, no figures yet)."""
     odom, cmd, energy, state = (run.get(name) for name in (ODOM_TOPIC, CMD_VEL_TOPIC, ENERGY_TOPIC,
                                                             CONTROLLER_STATE_TOPIC))
-    return {
-        'velocity_tracking': velocity_tracking(odom, cmd) if odom and cmd else None,
-        'energy_balance': energy_balance(energy) if energy else None,
-        'lyapunov': lyapunov_increase(state, cmd) if state else None,
-        'topics': topic_timing(log_times),
-        'missing_topics': list(run.missing),
-    }
+    return RunMetrics(velocity_tracking=velocity_tracking(odom, cmd) if odom and cmd else None,
+                      energy_balance=energy_balance(energy) if energy else None,
+                      lyapunov=lyapunov_increase(state, cmd) if state else None,
+                      topics=topic_timing(log_times), missing_topics=tuple(run.missing))
 
 
-def analyze(bag_path: str | Path, output: str | Path, namespace: str | None = None) -> dict[str, Any]:
+def analyze(bag_path: str | Path, output: str | Path, namespace: str | None = None) -> RunMetrics:
     """Write the figures and ``metrics.json`` of a bag into ``output``; return the metrics."""
     bag = BagReader(bag_path)
     run = read_series(bag, namespace)
@@ -49,24 +45,12 @@ def analyze(bag_path: str | Path, output: str | Path, namespace: str | None = No
     output = Path(output)
     try:
         output.mkdir(parents=True, exist_ok=True)
-        metrics = run_metrics(run, log_times)
-        metrics['bag'] = str(bag.path)
-        metrics['figures'] = write_figures(run, output)
-        (output / 'metrics.json').write_text(json.dumps(_finite(metrics), indent=2, allow_nan=False) + '\n')
+        metrics = dataclasses.replace(run_metrics(run, log_times), bag=str(bag.path),
+                                      figures=write_figures(run, output))
+        (output / 'metrics.json').write_text(json.dumps(metrics.to_json(), indent=2, allow_nan=False) + '\n')
     except OSError as error:
         raise BagError(f'{output}: cannot write the analysis: {error.strerror or error}') from None
     return metrics
-
-
-def _finite(value: Any) -> Any:
-    """``value`` with every NaN or infinity replaced by None, so that the JSON stays standard."""
-    if isinstance(value, dict):
-        return {key: _finite(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite(item) for item in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -83,9 +67,9 @@ def main(argv: list[str] | None = None) -> int:
     except BagError as error:
         print(f'analyze: {error}', file=sys.stderr)
         return 1
-    if metrics['missing_topics']:
-        print(f"analyze: the bag has no {', '.join(metrics['missing_topics'])}; their figures and metrics "
+    if metrics.missing_topics:
+        print(f"analyze: the bag has no {', '.join(metrics.missing_topics)}; their figures and metrics "
               'are skipped', file=sys.stderr)
     print(f'analyze: wrote {output}/metrics.json and '
-          f"{sum(str(v).endswith('.png') for v in metrics['figures'].values())} figures")
+          f"{sum(str(v).endswith('.png') for v in metrics.figures.values())} figures")
     return 0

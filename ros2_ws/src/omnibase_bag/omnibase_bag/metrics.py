@@ -7,10 +7,20 @@
   run, from the simulator's energy counters (differences from the first sample);
 - Lyapunov function V (Sec. IV): largest increase between consecutive controller samples;
 - per topic: message count, median period, largest gap between log times.
+
+Each comes back as a named result; :class:`RunMetrics` gathers them, and is what ``analyze``
+writes to ``metrics.json`` (:meth:`RunMetrics.to_json`) and a reader gets back
+(:meth:`RunMetrics.read`).
 """
 from __future__ import annotations
 
+import dataclasses
+import json
+import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,11 +29,108 @@ from omnibase_model import world_to_chassis
 
 from .series import Series
 
-__all__ = ['commanded_twist', 'energy_balance', 'energy_residual', 'held_values', 'lyapunov_increase',
-           'net_supplied_energy', 'topic_timing', 'velocity_tracking']
+__all__ = ['EnergyBalance', 'LyapunovIncrease', 'RunMetrics', 'TopicTiming', 'VelocityTracking', 'commanded_twist',
+           'energy_balance', 'energy_residual', 'held_values', 'lyapunov_increase', 'net_supplied_energy',
+           'topic_timing', 'velocity_tracking']
 
 Array = NDArray[np.float64]
-AXES = ('vx', 'vy', 'wz')
+
+
+@dataclass(frozen=True)
+class VelocityTracking:
+    """RMS of measured minus commanded chassis twist per axis (None without samples)."""
+
+    rms_vx: float | None
+    """m/s."""
+    rms_vy: float | None
+    """m/s."""
+    rms_wz: float | None
+    """rad/s."""
+    samples: int
+    """Odometry samples that have a command."""
+
+
+@dataclass(frozen=True)
+class EnergyBalance:
+    """The passivity balance of Sec. III-D over the run (J), differences from the first sample."""
+
+    max_abs_residual: float
+    """Largest |(H - H_0) - (E_supplied - E_dissipated)| from the counters."""
+    max_abs_reported_residual: float
+    """Largest residual the simulator reported itself."""
+    hamiltonian_final: float
+    supplied_energy: float
+    dissipated_energy: float
+
+
+@dataclass(frozen=True)
+class LyapunovIncrease:
+    """Rises of V between consecutive controller samples (Sec. IV)."""
+
+    max_increase: float
+    """Largest rise (J); 0 when V never rises."""
+    at_time: float | None
+    """Stamp (s) of the sample after the largest rise; None when V never rises."""
+    increases: int
+    """How many steps rise."""
+    max_increase_zero_command: float | None = None
+    """Largest rise while the command held is zero (J); None without commands or such steps."""
+
+
+@dataclass(frozen=True)
+class TopicTiming:
+    """Message count, median period and largest gap (s) between log times (None for < 2)."""
+
+    count: int
+    median_period: float | None
+    largest_gap: float | None
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    """The figures of merit of one run, each None when its series are missing."""
+
+    velocity_tracking: VelocityTracking | None
+    energy_balance: EnergyBalance | None
+    lyapunov: LyapunovIncrease | None
+    topics: Mapping[str, TopicTiming]
+    missing_topics: tuple[str, ...]
+    bag: str = ''
+    """The bag they come from."""
+    figures: Mapping[str, str] = dataclasses.field(default_factory=dict)
+    """Figure name -> its PNG file, or what it misses."""
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON document of ``metrics.json``; NaN and infinities become null."""
+        return _finite(dataclasses.asdict(self))
+
+    @classmethod
+    def from_json(cls, document: Mapping[str, Any]) -> RunMetrics:
+        """From the document :meth:`to_json` gives."""
+        def named(kind: type, values: Mapping[str, Any] | None) -> Any:
+            return None if values is None else kind(**values)
+        return cls(velocity_tracking=named(VelocityTracking, document['velocity_tracking']),
+                   energy_balance=named(EnergyBalance, document['energy_balance']),
+                   lyapunov=named(LyapunovIncrease, document['lyapunov']),
+                   topics={topic: TopicTiming(**timing) for topic, timing in document['topics'].items()},
+                   missing_topics=tuple(document['missing_topics']), bag=document['bag'],
+                   figures=dict(document['figures']))
+
+    @classmethod
+    def read(cls, path: str | Path) -> RunMetrics:
+        """From a ``metrics.json`` file."""
+        return cls.from_json(json.loads(Path(path).read_text()))
+
+
+def _finite(value: Any) -> Any:
+    """``value`` with every NaN or infinity replaced by None, so that the JSON stays standard."""
+    if isinstance(value, dict):
+        return {key: _finite(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(item) for item in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def held_values(sample_times: Array, times: Array, values: Array) -> tuple[Array, Array]:
@@ -50,14 +157,12 @@ def commanded_twist(odom: Series, cmd_vel: Series) -> tuple[Array, Array]:
     return valid, np.where(fixed[:, None], rotated, command)
 
 
-def velocity_tracking(odom: Series, cmd_vel: Series) -> dict[str, float | None]:
+def velocity_tracking(odom: Series, cmd_vel: Series) -> VelocityTracking:
     """RMS of measured minus commanded chassis twist per axis (m/s, m/s, rad/s), and its sample count."""
     valid, command = commanded_twist(odom, cmd_vel)
     error = odom['twist'][valid] - command
-    result = {f'rms_{axis}': float(np.sqrt(np.mean(error[:, i] ** 2))) if len(error) else None
-              for i, axis in enumerate(AXES)}
-    result['samples'] = int(valid.sum())
-    return result
+    vx, vy, wz = (float(np.sqrt(np.mean(error[:, i] ** 2))) if len(error) else None for i in range(3))
+    return VelocityTracking(rms_vx=vx, rms_vy=vy, rms_wz=wz, samples=int(valid.sum()))
 
 
 def net_supplied_energy(energy: Series) -> Array:
@@ -71,20 +176,17 @@ def energy_residual(energy: Series) -> Array:
     return energy['hamiltonian'] - energy['hamiltonian'][0] - net_supplied_energy(energy)
 
 
-def energy_balance(energy: Series) -> dict[str, float]:
+def energy_balance(energy: Series) -> EnergyBalance:
     """Largest energy-balance residual (J) from the counters, and the simulator's own."""
     supplied = energy['supplied_energy'] - energy['supplied_energy'][0]
     dissipated = energy['dissipated_energy'] - energy['dissipated_energy'][0]
-    return {
-        'max_abs_residual': float(np.max(np.abs(energy_residual(energy)))),
-        'max_abs_reported_residual': float(np.max(np.abs(energy['balance_residual']))),
-        'hamiltonian_final': float(energy['hamiltonian'][-1]),
-        'supplied_energy': float(supplied[-1]),
-        'dissipated_energy': float(dissipated[-1]),
-    }
+    return EnergyBalance(max_abs_residual=float(np.max(np.abs(energy_residual(energy)))),
+                         max_abs_reported_residual=float(np.max(np.abs(energy['balance_residual']))),
+                         hamiltonian_final=float(energy['hamiltonian'][-1]),
+                         supplied_energy=float(supplied[-1]), dissipated_energy=float(dissipated[-1]))
 
 
-def lyapunov_increase(controller_state: Series, cmd_vel: Series | None = None) -> dict[str, float | None]:
+def lyapunov_increase(controller_state: Series, cmd_vel: Series | None = None) -> LyapunovIncrease:
     """Largest increase of V between consecutive samples (J; 0 when V never rises), and when.
 
     With the commands, also the largest increase while the command held is zero: Sec. IV's
@@ -93,28 +195,26 @@ def lyapunov_increase(controller_state: Series, cmd_vel: Series | None = None) -
     v, t = controller_state['lyapunov'], controller_state.t
     steps = np.diff(v)
     rising = steps > 0.0
-    result: dict[str, float | None] = {'max_increase': 0.0, 'at_time': None, 'increases': int(np.sum(rising))}
+    largest, at_time, at_rest_largest = 0.0, None, None
     if rising.any():
         k = int(np.argmax(steps))
-        result.update(max_increase=float(steps[k]), at_time=float(t[k + 1]))
+        largest, at_time = float(steps[k]), float(t[k + 1])
     if cmd_vel is not None:
         valid, command = held_values(controller_state.t if bool(cmd_vel['stamped']) else controller_state.log_t,
                                      cmd_vel.t, cmd_vel['twist'])
         at_rest = np.zeros(len(v), dtype=bool)
         at_rest[valid] = ~np.any(command != 0.0, axis=1)
         both = at_rest[1:] & at_rest[:-1]
-        result['max_increase_zero_command'] = float(max(0.0, np.max(steps[both]))) if both.any() else None
-    return result
+        at_rest_largest = float(max(0.0, np.max(steps[both]))) if both.any() else None
+    return LyapunovIncrease(max_increase=largest, at_time=at_time, increases=int(np.sum(rising)),
+                            max_increase_zero_command=at_rest_largest)
 
 
-def topic_timing(log_times: Mapping[str, Sequence[int]]) -> dict[str, dict[str, float | None]]:
+def topic_timing(log_times: Mapping[str, Sequence[int]]) -> dict[str, TopicTiming]:
     """Per topic: message count, median period and largest gap (s) between log times (None for < 2)."""
     timing = {}
     for topic, times in sorted(log_times.items()):
         gaps = np.diff(np.asarray(times, dtype=np.int64)) * 1e-9
-        timing[topic] = {
-            'count': len(times),
-            'median_period': float(np.median(gaps)) if len(gaps) else None,
-            'largest_gap': float(np.max(gaps)) if len(gaps) else None,
-        }
+        timing[topic] = TopicTiming(count=len(times), median_period=float(np.median(gaps)) if len(gaps) else None,
+                                    largest_gap=float(np.max(gaps)) if len(gaps) else None)
     return timing

@@ -14,7 +14,6 @@ once, before any node starts, in one line naming them.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from collections.abc import Callable, Iterator
@@ -22,7 +21,6 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
-from typing import Any
 
 import rclpy
 from rclpy.node import Node
@@ -30,6 +28,7 @@ from rclpy.node import Node
 from omnibase_bag.errors import BagError
 from omnibase_bag.identify_bag import identify_bag
 from omnibase_bag.identify_report import format_summary
+from omnibase_bag.metrics import RunMetrics
 from omnibase_control.scenario import Scenario, ScenarioError
 from omnibase_model import BaseParameters
 from omnibase_ros.physical_parameters import PHYSICAL_PARAMETERS
@@ -55,7 +54,7 @@ class DemoRun:
     lockstep: bool
     one_process: bool
     wall_seconds: float  # from the simulator's resume to the end of the scenario
-    metrics: dict[str, Any]  # analyze's metrics.json
+    metrics: RunMetrics  # analyze's metrics.json
 
 
 def _positive_seconds(text: str) -> float:
@@ -117,13 +116,13 @@ def drive(args: argparse.Namespace, scenario_file: Path, folder: Path) -> float:
     return wall
 
 
-def analyse(folder: Path) -> dict[str, Any]:
+def analyse(folder: Path) -> RunMetrics:
     """Run ``analyze`` on the run's bag; its metrics."""
     with NodeProcess('omnibase_bag', 'analyze', args=[str(folder / 'bag'), '-o', str(folder / 'analysis')],
                      log_path=folder / 'logs' / 'analyze.log') as analysis:
         if analysis.wait(ANALYSIS_TIMEOUT) != 0:
             raise RuntimeError(f'the analysis failed: {analysis.output().strip()[-2000:]}')
-    return json.loads((folder / 'analysis' / 'metrics.json').read_text())
+    return RunMetrics.read(folder / 'analysis' / 'metrics.json')
 
 
 def speed_report(run: DemoRun) -> list[str]:
@@ -136,21 +135,22 @@ def speed_report(run: DemoRun) -> list[str]:
 
 def tracking_report(run: DemoRun) -> list[str]:
     """Velocity tracking RMS of the run."""
-    tracking = run.metrics.get('velocity_tracking') or {}
-    return ['  velocity tracking RMS: ' + ', '.join(
-        f'{axis} {tracking[key]:.4f}' for axis, key in (('vx', 'rms_vx'), ('vy', 'rms_vy'), ('wz', 'rms_wz'))
-        if tracking.get(key) is not None) + ' (m/s, m/s, rad/s)']
+    tracking = run.metrics.velocity_tracking
+    if tracking is None or tracking.rms_vx is None:
+        return ['  velocity tracking RMS: not measured (no odom with a cmd_vel)']
+    return [f'  velocity tracking RMS: vx {tracking.rms_vx:.4f}, vy {tracking.rms_vy:.4f}, wz {tracking.rms_wz:.4f} '
+            '(m/s, m/s, rad/s)']
 
 
 def energy_report(run: DemoRun) -> list[str]:
     """The passivity balance of Sec. III-D and the Lyapunov function of Sec. V."""
-    energy = run.metrics.get('energy_balance') or {}
-    lyapunov = run.metrics.get('lyapunov') or {}
-    return [f'  energy balance: largest |H - H0 - (supplied - dissipated)| = '
-            f'{energy.get("max_abs_residual", float("nan")):.3e} J; net energy supplied '
-            f'{energy.get("supplied_energy", 0.0):.3e} J, dissipated {energy.get("dissipated_energy", 0.0):.3e} J',
-            f'  Lyapunov function V: largest rise between samples {lyapunov.get("max_increase", 0.0):.3e} J '
-            f'({lyapunov.get("increases", 0)} rises, where the command changes)']
+    energy, lyapunov = run.metrics.energy_balance, run.metrics.lyapunov
+    return [('  energy balance: not measured (no energy)' if energy is None else
+             f'  energy balance: largest |H - H0 - (supplied - dissipated)| = {energy.max_abs_residual:.3e} J; '
+             f'net energy supplied {energy.supplied_energy:.3e} J, dissipated {energy.dissipated_energy:.3e} J'),
+            ('  Lyapunov function V: not measured (no controller_state)' if lyapunov is None else
+             f'  Lyapunov function V: largest rise between samples {lyapunov.max_increase:.3e} J '
+             f'({lyapunov.increases} rises, where the command changes)')]
 
 
 def identification_report(run: DemoRun) -> list[str]:
@@ -166,7 +166,7 @@ def identification_report(run: DemoRun) -> list[str]:
 
 def files_report(run: DemoRun) -> list[str]:
     """What the bag lacks and where the run's files are."""
-    return [f'  missing topics: {", ".join(run.metrics.get("missing_topics") or []) or "none"}',
+    return [f'  missing topics: {", ".join(run.metrics.missing_topics) or "none"}',
             f'  bag: {run.folder / "bag"}',
             f'  figures and metrics.json: {run.folder / "analysis"}',
             f'  node logs and parameters.yaml: {run.folder / "logs"}, {run.folder / "parameters.yaml"}']
