@@ -121,7 +121,7 @@ def motion_record(run: RunSeries, wheel_radius: float, base_radius: float) -> tu
     elif commands is not None:
         held = np.searchsorted(commands.stamp_ns, stamps[:-1], side='right') - 1  # newest at or before t_{k-1}
         torque = np.vstack([np.zeros((1, 3)), np.where((held >= 0)[:, None], commands['torque'][held], 0.0)])
-        source = 'wheel_torque_cmd'
+        source = WHEEL_TORQUE_CMD_TOPIC
     else:
         raise IdentificationError('no torque: joint_states has no efforts and the bag has no wheel_torque_cmd')
     for name, values in (('odom pose', pose), ('odom twist', twist), (source, torque), ('joint_states velocity', rates),

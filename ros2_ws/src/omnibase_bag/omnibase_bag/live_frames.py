@@ -18,6 +18,7 @@ import struct
 from collections import OrderedDict
 from typing import Any
 
+from omnibase_ros.contract import JOINT_STATES_TOPIC, ODOM_TOPIC
 from omnibase_ros.transforms import Joint, TransformMessage, parse_joints
 
 __all__ = ['PAIRING_WINDOW', 'TF_MESSAGE', 'TF_MESSAGE_TEXT', 'DerivedFrames']
@@ -53,7 +54,7 @@ class DerivedFrames:
 
         ValueError naming the field for truncated bytes or a pose that is not finite.
         """
-        reader = _CdrReader(data, 'odom')
+        reader = _CdrReader(data, ODOM_TOPIC)
         stamp = reader.read('iI')
         odom_frame, base_frame = reader.string(), reader.string()
         x, y, _, _, _, qz, qw = reader.read('d', 7)  # pose.pose: position, orientation
@@ -74,7 +75,7 @@ class DerivedFrames:
         ValueError for truncated bytes, names and positions of different lengths or angles that are
         not finite.
         """
-        reader = _CdrReader(data, 'joint_states')
+        reader = _CdrReader(data, JOINT_STATES_TOPIC)
         stamp = reader.read('iI')
         reader.string()  # header.frame_id
         names = [reader.string() for _ in range(reader.count())]

@@ -69,7 +69,7 @@ def replay_model(run: RunSeries, params: BaseParameters, physics_rate: int, publ
     odom, joints = run.get(ODOM_TOPIC), run.get(JOINT_STATES_TOPIC)
     if odom is None or joints is None or not {'position', 'effort'} <= joints.values.keys():
         raise BagError('the model replay needs odom and joint_states with positions and efforts')
-    rows = _aligned(joints, odom.stamp_ns, 'odom')
+    rows = _aligned(joints, odom.stamp_ns, ODOM_TOPIC)
     steps = physics_rate // publish_rate
     integrator = MidpointIntegrator(params, 1.0 / physics_rate)
     x0, y0 = odom['position'][0]
@@ -100,8 +100,8 @@ def replay_pid(run: RunSeries, gains: PidGains, torque_limit: float, anti_windup
     if state is None or joints is None or commands is None or 'velocity' not in joints.values:
         raise BagError('the control-law replay needs controller_state, joint_states with velocities and '
                        'wheel_torque_cmd')
-    measured_rows = _aligned(joints, state.stamp_ns, 'controller_state')
-    command_rows = _aligned(commands, state.stamp_ns, 'controller_state')
+    measured_rows = _aligned(joints, state.stamp_ns, CONTROLLER_STATE_TOPIC)
+    command_rows = _aligned(commands, state.stamp_ns, CONTROLLER_STATE_TOPIC)
     pid = WheelVelocityPid(gains, torque_limit=torque_limit, anti_windup=anti_windup,
                            derivative_time_constant=derivative_time_constant)
     torques = []

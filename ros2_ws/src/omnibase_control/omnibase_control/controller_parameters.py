@@ -9,6 +9,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from omnibase_model.pid import MAX_GAINS, PidGains
+from omnibase_ros.contract import CHASSIS_FRAME, FIXED_FRAME
 from omnibase_ros.parameters import ParameterSpec
 from omnibase_ros.physical_parameters import PHYSICAL_PARAMETERS, base_parameters
 
@@ -49,11 +50,11 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
               'answering a joint state anyway (logged)', maximum=60.0),
     ParameterSpec('cmd_vel_type', str, 'auto', 'message type of cmd_vel; auto follows the publishers and logs it',
                   choices=('auto', 'twist', 'twist_stamped'), read_only=True),
-    ParameterSpec('command_frame', str, 'base_link',
+    ParameterSpec('command_frame', str, CHASSIS_FRAME,
                   'frame of commands without a frame_id (Twist, or TwistStamped with an empty frame_id): '
                   'base_link = chassis velocity eta* (REP 105), odom = fixed-frame velocity qdot*; '
                   'a TwistStamped naming odom or base_link is taken in that frame',
-                  choices=('base_link', 'odom')),
+                  choices=(CHASSIS_FRAME, FIXED_FRAME)),
     ParameterSpec('frame_prefix', str, '', 'prefix of the frame ids and joint names (multi-robot)', read_only=True),
     _positive('cmd_vel_timeout', 0.5, 'a command older than this (s) is replaced by zero and the base brakes; '
               'stamped commands older than this on arrival are dropped', maximum=3600.0),
