@@ -20,10 +20,14 @@ CONFIG_FILES = sorted((ROOT / 'ros2_ws' / 'src').glob('*/config/*.yaml'))
 NAMESPACE = '/robot1'
 
 
-def _changed(node: str, tmp_path: Path) -> tuple[str, Any]:
-    """The one value set apart from the file's, per node: each differs from its default."""
-    return {'simulator': ('start_paused', True), 'controller': ('cmd_vel_timeout', 0.75),
-            'recorder': ('output', str(tmp_path / 'bag'))}[node]
+CHANGED = {'simulator': ('start_paused', True), 'controller': ('cmd_vel_timeout', 0.75),
+           'recorder': ('discovery_period', 0.35)}
+"""The one value set apart from the file's, per node: each differs from its default."""
+
+
+def _command_line(node: str, tmp_path: Path) -> dict[str, Any]:
+    """What the command line sets whatever the files say: the recorder's bag goes into tmp_path."""
+    return {'output': str(tmp_path / 'bag')} if node == 'recorder' else {}
 
 
 def _section(path: Path) -> tuple[str, dict[str, Any]]:
@@ -44,12 +48,14 @@ def test_config_file_reaches_the_namespaced_node(path: Path, tmp_path: Path, tes
     from rclpy.parameter_client import AsyncParameterClient
     key, values = _section(path)
     node = key.rsplit('/', 1)[-1]
-    name, value = _changed(node, tmp_path)
+    name, value = CHANGED[node]
+    fixed = _command_line(node, tmp_path)
     assert values[name] != value, f'{path}: {name} is already {value!r}'
     override = tmp_path / 'override.yaml'
     override.write_text(yaml.safe_dump({key: {'ros__parameters': {name: value}}}))
     package = path.parent.parent.name
-    args = ['--ros-args', '--params-file', str(path), '--params-file', str(override), '-r', f'__ns:={NAMESPACE}']
+    args = ['--ros-args', '--params-file', str(path), '--params-file', str(override), '-r', f'__ns:={NAMESPACE}',
+            *(item for key, text in fixed.items() for item in ('-p', f'{key}:={text}'))]
     with NodeProcess(package, node, args=args) as process:
         client = AsyncParameterClient(test_node, f'{NAMESPACE}/{node}')
         assert client.wait_for_services(timeout_sec=60.0), process.output()
@@ -58,4 +64,6 @@ def test_config_file_reaches_the_namespaced_node(path: Path, tmp_path: Path, tes
         assert response is not None, process.output()
         read = dict(zip(names, map(parameter_value_to_python, response.values)))
     assert read[name] == value, f'{path}: {name} did not reach {NAMESPACE}/{node}'
-    assert {n: read[n] for n in values if n != name} == {n: v for n, v in values.items() if n != name}
+    kept = set(values) - {name, *fixed}
+    assert {n: read[n] for n in kept} == {n: values[n] for n in kept}
+    assert {n: read[n] for n in fixed} == fixed
