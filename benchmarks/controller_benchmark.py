@@ -41,13 +41,13 @@ from geometry_msgs.msg import Twist, Vector3
 from omnibase_msgs.msg import ControllerState, WheelTorqueCommand
 from sensor_msgs.msg import JointState
 
-from omnibase_control.commands import VelocityCommand
+from omnibase_control.velocity_commands import VelocityCommand
 from omnibase_control.controller_parameters import CONTROLLER_PARAMETERS, command_limits, pid_gains
 from omnibase_control.wheel_controller import WheelController
 from omnibase_model import BaseParameters
 from omnibase_ros.conversions import time_from_ns, time_to_ns
 from omnibase_ros.processes import NodeProcess
-from omnibase_sim.parameters import SIMULATOR_PARAMETERS
+from omnibase_sim.simulator_parameters import SIMULATOR_PARAMETERS
 from omnibase_ros.spinning import spin_until
 
 JOINTS = ['wheel_1_joint', 'wheel_2_joint', 'wheel_3_joint']

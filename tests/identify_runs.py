@@ -19,7 +19,7 @@ import numpy as np
 from omnibase_bag.definitions import DefinitionSource
 from omnibase_bag.run_parameters import write_run_parameters
 from omnibase_bag.writer import BagWriter
-from omnibase_control.commands import VelocityCommand
+from omnibase_control.velocity_commands import VelocityCommand
 from omnibase_control.controller_parameters import CONTROLLER_PARAMETERS, command_limits, pid_gains
 from omnibase_control.scenario import Scenario
 from omnibase_control.wheel_controller import WheelController
@@ -99,7 +99,6 @@ def write_run(directory: Path, params: BaseParameters, snapshots: list[Snapshot]
             bag.write(channel['wheel_torque_cmd'], stamp, _torque_command(stamp, torque), stamp)
     if run_parameters:
         simulator = {**dataclasses.asdict(params), 'physics_rate': PHYSICS_RATE, 'publish_rate': PUBLISH_RATE}
-        simulator.pop('max_wheel_torque')
         write_run_parameters(directory, {'simulator': simulator}, 'written by tests/identify_runs.py')
     return directory
 

@@ -28,6 +28,7 @@ from rclpy.publisher import Publisher
 from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 
+from omnibase_ros.contract import CLOCK_TOPIC
 from omnibase_ros.conversions import time_from_ns, time_to_ns
 from omnibase_ros.entry_point import run_node, shutdown_trigger
 from omnibase_ros.parameters import ParameterSpec, declare_parameters
@@ -35,13 +36,12 @@ from omnibase_ros.qos import STREAM_DEPTH
 
 from .errors import BagError
 from .message_types import decode, message_class
-from .qos import parse_profiles
+from .offered_qos import parse_profiles
 from .reader import BagReader
-from .ros_qos import publisher_qos
+from .rclpy_qos import publisher_qos
 
 __all__ = ['REPLAY_PARAMETERS', 'Replay', 'due_time', 'main']
 
-CLOCK_TOPIC = '/clock'
 _ACK_TIMEOUT = Duration(seconds=5.0)
 _POLL = 0.05  # s between looks for subscribers
 

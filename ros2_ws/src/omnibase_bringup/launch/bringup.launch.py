@@ -27,8 +27,9 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 from omnibase_model import BaseParameters
+from omnibase_ros.contract import CLOCK_TOPIC
+from omnibase_ros.physical_parameters import PHYSICAL_PARAMETERS
 from omnibase_sim.description import urdf
-from omnibase_sim.parameters import PHYSICAL_PARAMETERS
 
 
 def _nodes(context, *args, **kwargs):
@@ -39,7 +40,7 @@ def _nodes(context, *args, **kwargs):
     remappings = []
     if namespace:
         common['frame_prefix'] = namespace + '/'
-        remappings = [('/clock', 'clock')]
+        remappings = [(CLOCK_TOPIC, CLOCK_TOPIC.lstrip('/'))]
 
     def params(package: str, name: str) -> list:
         files = [FindPackageShare(package).perform(context) + f'/config/{name}.yaml']

@@ -43,13 +43,14 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from omnibase_msgs.msg import ControllerState, WheelTorqueCommand
+from omnibase_ros.contract import (CHASSIS_FRAME, CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, FIXED_FRAME,
+                                   JOINT_STATES_TOPIC, ODOM_TOPIC, WHEEL_TORQUE_CMD_TOPIC, wheel_joint_names)
 from omnibase_ros.conversions import all_finite, time_to_ns
 from omnibase_ros.entry_point import run_node
 from omnibase_ros.parameters import declare_parameters
 from omnibase_ros.qos import STREAM_DEPTH
 from omnibase_ros.realtime import prioritize_node_threads
 
-from .commands import CHASSIS_FRAME, FIXED_FRAME, VelocityCommand
 from .control_timing import ControlTiming
 from .controller_messages import ControllerStateWriter, JointStateBytes, OdometryBytes, TorqueCommandWriter
 from .controller_parameters import (CONTROLLER_PARAMETERS, GAIN_NAMES, LIMIT_NAMES, base_parameters,
@@ -57,6 +58,7 @@ from .controller_parameters import (CONTROLLER_PARAMETERS, GAIN_NAMES, LIMIT_NAM
 from .gain_design import loop_summary
 from .inputs import TWIST, TWIST_STAMPED, JointStateReader, choose_cmd_vel_type, odometry_yaw, planar_twist
 from .throttle import Throttle
+from .velocity_commands import VelocityCommand
 from .wheel_controller import CommandStatus, WheelController
 
 __all__ = ['ControllerNode', 'main']
@@ -87,7 +89,7 @@ class ControllerNode(Node):
             anti_windup=v['anti_windup'], derivative_time_constant=v['derivative_time_constant'],
             command_timeout=v['cmd_vel_timeout'], reject_linear_velocity=v['reject_linear_velocity'],
             reject_angular_velocity=v['reject_angular_velocity'], max_joint_rate=v['max_joint_rate'])
-        self._reader = JointStateReader([f'{prefix}wheel_{i}_joint' for i in (1, 2, 3)], v['max_joint_rate'])
+        self._reader = JointStateReader(list(wheel_joint_names(prefix)), v['max_joint_rate'])
         self._joint_bytes, self._odom_bytes = JointStateBytes(), OdometryBytes()
         self._torque_bytes = TorqueCommandWriter(self._base_frame)
         self._state_bytes = ControllerStateWriter(self._base_frame)
@@ -99,12 +101,12 @@ class ControllerNode(Node):
             stop=self._stop_output, reset=self._reset, repeat=self._repeat, missing=self._missing_for,
             warn=self._warn, info=self.get_logger().info)
 
-        self._torque_pub = self.create_publisher(WheelTorqueCommand, 'wheel_torque_cmd', STREAM_DEPTH)
-        self._state_pub = self.create_publisher(ControllerState, 'controller_state', STREAM_DEPTH)
-        self._joint_sub = self.create_subscription(JointState, 'joint_states', self._on_joint_state, _STATE_DEPTH,
+        self._torque_pub = self.create_publisher(WheelTorqueCommand, WHEEL_TORQUE_CMD_TOPIC, STREAM_DEPTH)
+        self._state_pub = self.create_publisher(ControllerState, CONTROLLER_STATE_TOPIC, STREAM_DEPTH)
+        self._joint_sub = self.create_subscription(JointState, JOINT_STATES_TOPIC, self._on_joint_state, _STATE_DEPTH,
                                                    raw=True)
-        self._odom_sub = self.create_subscription(Odometry, 'odom', self._on_odom, _STATE_DEPTH, raw=True)
-        self._cmd_topic = self.resolve_topic_name('cmd_vel')
+        self._odom_sub = self.create_subscription(Odometry, ODOM_TOPIC, self._on_odom, _STATE_DEPTH, raw=True)
+        self._cmd_topic = self.resolve_topic_name(CMD_VEL_TOPIC)
         self._cmd_sub = None
         self._cmd_type: str | None = None
 
