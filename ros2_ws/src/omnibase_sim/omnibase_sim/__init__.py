@@ -1,6 +1,7 @@
 """The omnibase simulator: the port-Hamiltonian model of ``omnibase_model`` on the ROS graph.
 
-- :mod:`omnibase_sim.simulator_node`: the node (``ros2 run omnibase_sim simulator``) and its physics thread.
+- :mod:`omnibase_sim.simulator_node`: the node (``ros2 run omnibase_sim simulator``): wiring to the graph.
+- :mod:`omnibase_sim.physics_loop`: the physics thread without ROS: pacing, pause and step, lockstep waits.
 - :mod:`omnibase_sim.simulation`: ROS-free fixed-step simulation with held inputs, sim time, energy.
 - :mod:`omnibase_sim.pacing`: deadlines against the monotonic clock, wake-ups of several steps, catch-up,
   late-step counting.

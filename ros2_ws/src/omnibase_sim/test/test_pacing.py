@@ -3,23 +3,9 @@ from __future__ import annotations
 
 from omnibase_sim.pacing import Pacer
 
+from fake_clock import FakeClock
+
 MS = 1_000_000
-
-
-class FakeClock:
-    """Monotonic nanoseconds that move only when slept or when a test makes time pass."""
-
-    def __init__(self) -> None:
-        self.now = 0
-        self.sleeps: list[float] = []
-
-    def __call__(self) -> int:
-        return self.now
-
-    def sleep(self, seconds: float) -> bool:
-        self.sleeps.append(seconds)
-        self.now += round(seconds * 1e9)
-        return False
 
 
 def _pacer(factor: float, clock: FakeClock) -> Pacer:

@@ -36,7 +36,6 @@ def test_a_failing_step_is_logged_and_shuts_the_context_down(monkeypatch, capfd)
                 break
         assert not context.ok(), 'the context is still up after the physics thread failed'
         assert node.exit_code == 1, 'run_node would report a clean exit'
-        node._thread.join(5.0)
     finally:
         executor.shutdown()
         node.destroy_node()

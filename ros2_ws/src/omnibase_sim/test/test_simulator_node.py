@@ -1,4 +1,9 @@
-"""The simulator process on the ROS graph, driven from a test node as a user would drive it."""
+"""The simulator process on the ROS graph, driven from a test node as a user would drive it.
+
+What only a graph shows: the wiring of topics, services and parameters to the physics loop, the
+lockstep run against the offline integrator and under load.  The protocol's logic (start, pause
+and step, lockstep waits, publication periods) is tested without ROS in ``test_physics_loop.py``.
+"""
 from __future__ import annotations
 
 import math
@@ -13,6 +18,7 @@ from numpy.testing import assert_allclose
 from ros_harness import INSTALL, NodeProcess, call_until_answered, spin_until
 
 rclpy = pytest.importorskip('rclpy')
+pytestmark = pytest.mark.slow
 from omnibase_model import (BaseParameters, MidpointIntegrator, chassis_to_world, newton_dynamics,  # noqa: E402
                             world_to_chassis)
 from omnibase_ros.conversions import quaternion_to_yaw, time_to_ns  # noqa: E402
@@ -126,17 +132,6 @@ def test_lockstep_gives_the_same_trajectory_bit_for_bit_while_the_cpu_is_loaded(
 
 # --- /clock and the world-control services ------------------------------------------------------
 
-@pytest.mark.parametrize('rate', [1000, 400], ids=['1kHz', '400Hz'])
-def test_clock_advances_by_dt_per_step(simulator, rate: int) -> None:
-    process, client = simulator(start_paused=True, physics_rate=rate)
-    client.wait_for_services()
-    response = client.step(25)
-    assert response.step_count == 25
-    expected = [k * 1_000_000_000 // rate for k in range(1, 26)]
-    client.message_at(client.clock, expected[-1])
-    assert [time_to_ns(m.clock) for m in client.clock.messages if time_to_ns(m.clock) > 0] == expected
-
-
 def test_clock_period_steps_thins_the_clock_but_every_state_has_its_clock(simulator) -> None:
     process, client = simulator(start_paused=True, physics_rate=1000, publish_rate=100, clock_period_steps=4)
     client.wait_for_services()
@@ -238,20 +233,6 @@ def test_each_step_call_applies_the_torque_that_arrived_before_it(simulator) -> 
     assert client.torque_pub.wait_for_all_acked(Duration(seconds=10.0)), 'the simulator did not take the command'
     client.step(1)
     assert list(client.message_at(client.joints, 40 * MS).effort) == [0.1, -0.2, 0.3]
-
-
-def test_steps_before_the_first_resume_start_from_t0_without_repeats(simulator) -> None:
-    process, client = simulator(start_paused=True, physics_rate=100, publish_rate=100)
-    client.wait_for_services()
-    client.step(3)
-    client.message_at(client.joints, 30 * MS)
-    client.call('resume')
-    assert client.spin_until(lambda: len(client.clock) >= 10)
-    client.call('pause')
-    clock = [time_to_ns(m.clock) for m in client.clock.messages]
-    joints = [time_to_ns(m.header.stamp) for m in client.joints.messages]
-    assert clock[:4] == joints[:4] == [0, 10 * MS, 20 * MS, 30 * MS]
-    assert all(b - a == 10 * MS for a, b in zip(clock, clock[1:])), clock
 
 
 def test_command_timeout_falls_back_to_zero_torque_with_one_warning(simulator) -> None:
