@@ -35,11 +35,16 @@ from nav_msgs.msg import Odometry
 from omnibase_model import BaseParameters, InputError
 from omnibase_msgs.msg import EnergyState, RollingForces, WheelTorqueCommand
 from omnibase_msgs.srv import ResetState, StepSimulation
+from omnibase_ros.contract import (CLOCK_TOPIC, DIAGNOSTICS_TOPIC, DISTURBANCE_TOPIC, ENERGY_TOPIC, FIXED_FRAME,
+                                   JOINT_STATES_TOPIC, ODOM_TOPIC, ROBOT_DESCRIPTION_TOPIC, ROLLING_FORCES_TOPIC,
+                                   TF_TOPIC, WHEEL_TORQUE_CMD_TOPIC)
 from omnibase_ros.conversions import time_to_ns
 from omnibase_ros.entry_point import run_node, shutdown_trigger
 from omnibase_ros.parameters import ParameterValueError, declare_parameters
 from omnibase_ros.polling import NeverExecuted, taken_messages
+from omnibase_ros.physical_parameters import PHYSICAL_PARAMETERS
 from omnibase_ros.qos import STREAM_DEPTH
+from omnibase_ros.realtime import set_thread_priority
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -51,14 +56,13 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from .commands import InputBounds, validate_reset, validate_torque, validate_wrench
+from .input_checks import InputBounds, validate_reset, validate_torque, validate_wrench
 from .description import urdf, wheel_joints
 from .diagnostics import RateWindow
 from .messages import StateMessages, clock_bytes
 from .physics_loop import LoopEvent, PhysicsLoop
-from .parameters import PHYSICAL_PARAMETERS, SIMULATOR_PARAMETERS, rate_conflict
-from .scheduling import set_thread_priority
 from .simulation import NS_PER_S, Simulation
+from .simulator_parameters import SIMULATOR_PARAMETERS, rate_conflict
 
 try:  # stock installs have tf2_msgs; the PyPI wheels do not
     from tf2_msgs.msg import TFMessage
@@ -99,7 +103,7 @@ class SimulatorNode(Node):
         self._bounds = InputBounds(**{name: p[name] for name in InputBounds._fields})
         lockstep = p['lockstep']
         self._disturbance_duration = p['disturbance_duration']
-        self._odom_frame = p['frame_prefix'] + 'odom'
+        self._odom_frame = p['frame_prefix'] + FIXED_FRAME
         params = BaseParameters.from_mapping({spec.name: p[spec.name] for spec in PHYSICAL_PARAMETERS})
         self._sim = Simulation(params, p['physics_rate'], torque_limit=p['max_wheel_torque'],
                                command_timeout=p['command_timeout'],
@@ -109,16 +113,16 @@ class SimulatorNode(Node):
                                        wheel_joints(params, p['frame_prefix']) if p['publish_wheel_tf'] else ())
         self.exit_code = 0
 
-        self._clock_pub = self.create_publisher(ClockMessage, '/clock', STREAM_DEPTH)
-        self._odom_pub = self.create_publisher(Odometry, 'odom', STREAM_DEPTH)
-        self._tf_pub = (self.create_publisher(TFMessage, '/tf', STREAM_DEPTH)
+        self._clock_pub = self.create_publisher(ClockMessage, CLOCK_TOPIC, STREAM_DEPTH)
+        self._odom_pub = self.create_publisher(Odometry, ODOM_TOPIC, STREAM_DEPTH)
+        self._tf_pub = (self.create_publisher(TFMessage, TF_TOPIC, STREAM_DEPTH)
                         if TFMessage is not None and p['publish_tf'] else None)
-        self._energy_pub = self.create_publisher(EnergyState, 'energy', STREAM_DEPTH)
-        self._rolling_pub = self.create_publisher(RollingForces, 'rolling_forces', STREAM_DEPTH)
-        self._joint_pub = self.create_publisher(JointState, 'joint_states', STREAM_DEPTH)
-        self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._energy_pub = self.create_publisher(EnergyState, ENERGY_TOPIC, STREAM_DEPTH)
+        self._rolling_pub = self.create_publisher(RollingForces, ROLLING_FORCES_TOPIC, STREAM_DEPTH)
+        self._joint_pub = self.create_publisher(JointState, JOINT_STATES_TOPIC, STREAM_DEPTH)
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self._description_pub = self.create_publisher(  # latched, as robot_state_publisher's
-            String, 'robot_description', QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+            String, ROBOT_DESCRIPTION_TOPIC, QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self._description_pub.publish(String(data=urdf(params, p['frame_prefix'])))
         self._send_clock, self._send_odom, self._send_energy, self._send_rolling, self._send_joints = map(
             _raw_send, (self._clock_pub, self._odom_pub, self._energy_pub, self._rolling_pub, self._joint_pub))
@@ -126,9 +130,9 @@ class SimulatorNode(Node):
         # Running free, the physics thread takes the commands itself at each step; in lockstep the
         # executor delivers them, so that the physics thread can sleep until the awaited one.
         self._command_sub = self.create_subscription(
-            WheelTorqueCommand, 'wheel_torque_cmd', self._on_torque_command, 10,
+            WheelTorqueCommand, WHEEL_TORQUE_CMD_TOPIC, self._on_torque_command, 10,
             callback_group=None if lockstep else NeverExecuted())
-        self.create_subscription(WrenchStamped, 'disturbance', self._on_disturbance, 10)
+        self.create_subscription(WrenchStamped, DISTURBANCE_TOPIC, self._on_disturbance, 10)
         self.create_service(ResetState, 'reset', self._on_reset)
         self.create_service(Trigger, 'pause', self._on_pause)
         self.create_service(Trigger, 'resume', self._on_resume)
