@@ -93,13 +93,15 @@ class Base:
         for role, process in self.processes.items():
             assert process.running(), f'{family}: the {role} exited with {process.process.returncode}'
             assert 'Traceback' not in process.output(), f'{family}: {role} printed a traceback'
-        odom = self.odom.messages[since:]
-        assert odom, f'{family}: no odometry during the fuzz'
-        assert all(math.isfinite(v) for msg in odom for v in _odom_values(msg)), f'{family}: odometry not finite'
         start = time.monotonic()
         assert self.track(), f'{family}: cmd_vel {COMMAND} not tracked within {100 * TRACKING:g} % ' \
                              f'{TRACKING_TIMEOUT_S} s later'
         self.recovery_s[family] = time.monotonic() - start
+        # Every odometry message since the family began, however many DDS delivered while the test
+        # node was busy sending (tracking again guarantees there are some).
+        odom = self.odom.messages[since:]
+        assert odom and all(math.isfinite(v) for msg in odom for v in _odom_values(msg)), \
+            f'{family}: odometry not finite'
 
     def track(self) -> bool:
         """Publish COMMAND at 20 Hz until the odometry of the last WINDOW_S s averages within TRACKING.
