@@ -88,6 +88,7 @@ def _analyze(bag: Path, output: Path, *options: str) -> subprocess.CompletedProc
                           capture_output=True, text=True, timeout=120)
 
 
+@pytest.mark.slow  # starts processes
 def test_metrics_and_figures_of_a_complete_run(tmp_path: Path) -> None:
     _write_run(tmp_path / 'run', ALL)
     result = _analyze(tmp_path / 'run', tmp_path / 'out')
@@ -134,6 +135,7 @@ def test_metrics_read_back_as_named_results(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize('namespace', ['robot', '/robot', '/robot/'])
+@pytest.mark.slow  # starts processes
 def test_a_namespace_is_found_with_or_without_its_slashes(tmp_path: Path, namespace: str) -> None:
     _write_run(tmp_path / 'run', {'odom', 'cmd_vel'})
     result = _analyze(tmp_path / 'run', tmp_path / 'out', '--namespace', namespace)
@@ -142,6 +144,7 @@ def test_a_namespace_is_found_with_or_without_its_slashes(tmp_path: Path, namesp
     assert metrics['velocity_tracking']['samples'] == N
 
 
+@pytest.mark.slow  # starts processes
 def test_missing_topics_are_named_and_their_parts_skipped(tmp_path: Path) -> None:
     _write_run(tmp_path / 'odom_only', {'odom'})
     result = _analyze(tmp_path / 'odom_only', tmp_path / 'out')
@@ -154,6 +157,7 @@ def test_missing_topics_are_named_and_their_parts_skipped(tmp_path: Path) -> Non
     assert 'cmd_vel' in result.stderr and 'energy' in result.stderr
 
 
+@pytest.mark.slow  # starts processes
 def test_fixed_frame_commands_are_compared_in_the_chassis_frame(tmp_path: Path) -> None:
     """A base turning while it follows an odom-frame velocity exactly: eta = R(yaw) qdot*, zero error.
 

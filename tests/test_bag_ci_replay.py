@@ -231,6 +231,7 @@ def _live_run(test_node, bag: Path, namespace: str, end: int) -> _LiveRun:
 
 
 @pytest.mark.parametrize('bag', BAGS, ids=[bag.name for bag in BAGS])
+@pytest.mark.slow  # starts processes
 def test_live_lockstep_replay_reproduces_the_odometry_bit_for_bit(test_node, bag: Path) -> None:
     for package, name in (('omnibase_sim', 'simulator'), ('omnibase_control', 'controller')):
         if not executable(package, name).exists():

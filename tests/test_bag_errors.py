@@ -12,6 +12,8 @@ import yaml
 
 from ros_harness import executable, spin_until
 
+pytestmark = pytest.mark.slow  # starts processes
+
 pytest.importorskip('rclpy')
 
 

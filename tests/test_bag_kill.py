@@ -11,6 +11,8 @@ import pytest
 
 from ros_harness import NodeProcess, executable, spin_until
 
+pytestmark = pytest.mark.slow  # starts processes
+
 pytest.importorskip('rclpy')
 rosbag2 = pytest.importorskip('rosbags.rosbag2')
 

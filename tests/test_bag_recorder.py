@@ -15,6 +15,8 @@ import yaml
 from bag_samples import SUITE_TOPICS, assert_same, message_type, random_message
 from ros_harness import NodeProcess, spin_until
 
+pytestmark = pytest.mark.slow  # starts processes
+
 pytest.importorskip('rclpy')
 rosbag2 = pytest.importorskip('rosbags.rosbag2')
 typesys = pytest.importorskip('rosbags.typesys')

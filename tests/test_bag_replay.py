@@ -12,6 +12,8 @@ import pytest
 
 from ros_harness import Collector, NodeProcess, spin_until
 
+pytestmark = pytest.mark.slow  # starts processes
+
 pytest.importorskip('rclpy')
 
 _names = itertools.count()

@@ -31,8 +31,9 @@ def _simulator_missing() -> str | None:
     return None if path.is_file() else f'{path} is not installed yet (omnibase_sim simulator)'
 
 
-pytestmark = pytest.mark.skipif(_simulator_missing() is not None,
-                                reason=f'needs the simulator executable: {_simulator_missing()}')
+pytestmark = [pytest.mark.slow,  # starts processes
+              pytest.mark.skipif(_simulator_missing() is not None,
+                                 reason=f'needs the simulator executable: {_simulator_missing()}')]
 
 
 def stamp_ns(msg) -> int:

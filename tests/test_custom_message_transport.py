@@ -9,6 +9,8 @@ import pytest
 
 from ros_harness import Collector, spin_until
 
+pytestmark = pytest.mark.slow  # starts processes
+
 PUBLISHER = textwrap.dedent('''
     import rclpy
     from omnibase_msgs.msg import WheelTorqueCommand

@@ -12,6 +12,8 @@ import pytest
 
 from ros_harness import Collector, NodeProcess, call_until_answered, spin_until
 
+pytestmark = pytest.mark.slow  # starts processes
+
 rosgraph_msgs = pytest.importorskip('rosgraph_msgs.msg')
 std_srvs = pytest.importorskip('std_srvs.srv')
 

@@ -15,6 +15,8 @@ import pytest
 
 from ros_harness import Collector, NodeProcess, call_until_answered, spin_until
 
+pytestmark = pytest.mark.slow  # starts processes
+
 geometry_msgs = pytest.importorskip('geometry_msgs.msg')
 nav_msgs = pytest.importorskip('nav_msgs.msg')
 

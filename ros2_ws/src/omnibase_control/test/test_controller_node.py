@@ -25,6 +25,8 @@ from omnibase_model import BaseParameters, chassis_to_wheel_rates  # noqa: E402
 from omnibase_ros.conversions import time_from_ns  # noqa: E402
 from ros_harness import Collector, spin_until  # noqa: E402
 
+pytestmark = pytest.mark.slow  # starts processes
+
 SECOND = 1_000_000_000
 
 

@@ -11,6 +11,8 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from omnibase_ros.conversions import time_from_ns, time_to_ns  # noqa: E402
 from ros_harness import Collector, NodeProcess, spin_until  # noqa: E402
 
+pytestmark = pytest.mark.slow  # starts processes
+
 SCENARIO = '''\
 segments:
   - {duration: 0.02, linear: [0.1, 0.0]}

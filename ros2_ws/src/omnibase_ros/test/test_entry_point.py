@@ -90,6 +90,7 @@ def test_an_invalid_node_is_exit_code_two_and_the_others_still_stop(restored_sig
     assert capsys.readouterr().err.strip() == '[ERROR] gain: must be positive'
 
 
+@pytest.mark.slow  # starts processes
 def test_run_node_takes_a_maker_without_arguments() -> None:
     # A process of its own: run_node initialises rclpy's default context, as the executables'
     # main() do, and other tests of this session may hold that context already.
