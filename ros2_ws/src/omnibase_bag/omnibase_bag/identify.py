@@ -55,7 +55,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
-from omnibase_model import BaseParameters, MidpointIntegrator, chassis_to_world, mass_matrix, world_to_chassis
+from omnibase_model import BaseParameters, MidpointIntegrator, momentum_from_twist, world_to_chassis
 from omnibase_model.kinematics import wheel_matrix
 
 from .errors import BagError
@@ -301,7 +301,7 @@ def resimulate(record: MotionRecord, params: BaseParameters, steps_per_interval:
     """
     integrators: dict[int, MidpointIntegrator] = {}
     x0, y0, phi0 = record.pose[0]
-    momentum = mass_matrix(params) @ chassis_to_world(phi0, record.twist[0])  # ptilde = M qdot (19), (1)
+    momentum = momentum_from_twist(params, phi0, record.twist[0])  # ptilde (19), (1)
     state = [x0, y0, phi0, *momentum.tolist(), 0.0, 0.0, 0.0]
     states = [state[:6]]
     stamps_ns = np.round(record.t * 1e9).astype(np.int64)

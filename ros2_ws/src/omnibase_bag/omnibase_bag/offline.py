@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
-from omnibase_model import BaseParameters, MidpointIntegrator, chassis_to_world, mass_matrix, output, world_to_chassis
+from omnibase_model import BaseParameters, MidpointIntegrator, momentum_from_twist, output, world_to_chassis
 from omnibase_model.pid import PidGains, WheelVelocityPid
 from omnibase_ros.contract import CONTROLLER_STATE_TOPIC, JOINT_STATES_TOPIC, ODOM_TOPIC, WHEEL_TORQUE_CMD_TOPIC
 
@@ -74,7 +74,7 @@ def replay_model(run: RunSeries, params: BaseParameters, physics_rate: int, publ
     integrator = MidpointIntegrator(params, 1.0 / physics_rate)
     x0, y0 = odom['position'][0]
     phi0 = odom['yaw'][0]
-    momentum = mass_matrix(params) @ chassis_to_world(phi0, odom['twist'][0])  # ptilde = M qdot (19), (1)
+    momentum = momentum_from_twist(params, phi0, odom['twist'][0])  # ptilde (19), (1)
     state = [x0, y0, phi0, *momentum.tolist(), *joints['position'][rows[0]].tolist()]
     poses, twists = [state[:3]], [odom['twist'][0]]
     for k in range(1, len(odom)):

@@ -44,10 +44,10 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from omnibase_model.kinematics import (chassis_to_world, wheel_matrix, wheel_matrix_inverse, wheel_rates_to_chassis,
-                                       world_to_chassis)
+from omnibase_model.derived_constants import DerivedConstants
+from omnibase_model.kinematics import chassis_to_world, wheel_rates_to_chassis, world_to_chassis
 from omnibase_model.exceptions import ParameterError
-from omnibase_model.newton import mass_matrix
+from omnibase_model.newton import momentum_from_twist
 from omnibase_model.base_parameters import BaseParameters
 from omnibase_model.pid import (PidGains, PidOutput, ScalarWheelVelocityPid, WheelVelocityPid, lyapunov,
                                 reference_from_chassis, reference_from_world)
@@ -175,11 +175,10 @@ class WheelController:
         self._max_dt = _positive_finite('max_dt', max_dt)
         self._pid = self._pid_class(gains, torque_limit=torque_limit, anti_windup=anti_windup,
                                     derivative_time_constant=derivative_time_constant)
-        self._wheel_matrix_t = wheel_matrix(params).T  # the operand of chassis_to_wheel_rates (1)
+        self.constants = DerivedConstants.of(params)
+        """E, E^-1 and the diagonal of the constant M (8) the float form reads."""
+        self._wheel_matrix_t = np.array(self.constants.wheel_rows).T  # the operand of chassis_to_wheel_rates (1)
         self._eta_buffer, self._omega_buffer = np.zeros(3), np.zeros(3)  # E eta in place, as numpy rounds it
-        self._inverse_rows = tuple(tuple(row) for row in wheel_matrix_inverse(params).tolist())  # E^-1 (1)
-        m11, _, m33 = params.mass_matrix_diagonal  # M is diagonal and constant (8)
-        self._m11, self._m33 = m11, m33
         self._buffer = CommandBuffer()
         self._limited: Triple = _ZERO
         self._limiter_frame = CHASSIS_FRAME
@@ -342,7 +341,7 @@ class WheelController:
         eta[0], eta[1], eta[2] = limited
         w1, w2, w3 = np.dot(eta, self._wheel_matrix_t, out=omega).tolist()  # E eta (1), BLAS as in the reference
         (w1, w2, w3), factor = scaled_to_wheel_speed((w1, w2, w3), limits.max_wheel_speed)
-        (a, b, c), (d, e, f), (g, h, i) = self._inverse_rows
+        (a, b, c), (d, e, f), (g, h, i) = self.constants.inverse_rows
         command = (a * w1 + b * w2 + c * w3, d * w1 + e * w2 + f * w3, g * w1 + h * w2 + i * w3)  # E^-1 (1)
         return command, (w1, w2, w3), factor
 
@@ -351,15 +350,15 @@ class WheelController:
         :math:`p^T M^{-1} p = \dot q^T M \dot q = m_{11}(v_x^2 + v_y^2) + m_{33}\omega^2` with the
         chassis twist :math:`E^{-1}\Omega_r` (R drops out)."""
         w1, w2, w3 = measured
-        (a, b, c), (d, e, f), (g, h, i) = self._inverse_rows
+        (a, b, c), (d, e, f), (g, h, i) = self.constants.inverse_rows
         vx, vy, w = a * w1 + b * w2 + c * w3, d * w1 + e * w2 + f * w3, g * w1 + h * w2 + i * w3  # (1)
-        gains = self._pid.gains
+        gains, m11, m33 = self._pid.gains, self.constants.m11, self.constants.m33
         k1, k2, k3 = gains.ki
         c1, c2, c3 = gains.kd
         i1, i2, i3 = output.integral
         e1, e2, e3 = output.error
         return 0.5 * (k1 * i1 * i1 + k2 * i2 * i2 + k3 * i3 * i3 + c1 * e1 * e1 + c2 * e2 * e2 + c3 * e3 * e3
-                      + self._m11 * (vx * vx + vy * vy) + self._m33 * w * w)  # Sec. IV, (19)
+                      + m11 * (vx * vx + vy * vy) + m33 * w * w)  # Sec. IV, (19)
 
 
 class ReferenceWheelController(WheelController):
@@ -375,7 +374,6 @@ class ReferenceWheelController(WheelController):
     def __init__(self, params: BaseParameters, gains: PidGains, **settings: object) -> None:
         super().__init__(params, gains, **settings)  # type: ignore[arg-type]
         self._limiter = AccelerationLimiter()
-        self._mass = mass_matrix(params)
 
     def reset(self) -> None:
         """Forget the PID state, the limited command and the previous V."""
@@ -396,6 +394,6 @@ class ReferenceWheelController(WheelController):
         return wheel_rates_to_chassis(self.params, reference), reference, factor
 
     def _lyapunov(self, output: PidOutput, measured: Triple, phi: float | None) -> float:
-        # p~ = M qdot with qdot = R^T E^-1 Omega_r (1)
-        momentum = self._mass @ chassis_to_world(phi or 0.0, wheel_rates_to_chassis(self.params, measured))
+        eta = wheel_rates_to_chassis(self.params, measured)  # (1)
+        momentum = momentum_from_twist(self.params, phi or 0.0, eta)  # (19)
         return lyapunov(self.params, self.gains, output.integral, output.error, momentum)

@@ -14,7 +14,7 @@ from numpy.testing import assert_allclose
 from omnibase_control.command_limits import CommandLimits
 from omnibase_control.velocity_commands import VelocityCommand
 from omnibase_control.wheel_controller import CommandStatus, WheelController
-from omnibase_model import chassis_to_wheel_rates
+from omnibase_model import BaseParameters, DerivedConstants, chassis_to_wheel_rates, wheel_matrix
 from omnibase_model.pid import PidGains
 
 GAINS = PidGains(kp=0.7, ki=8.75, kd=0.002)
@@ -148,7 +148,6 @@ def steady_state_under_friction(params_friction, offline, plant):
 
 
 def test_gain_change_is_bumpless(offline, plant) -> None:
-    from omnibase_model import BaseParameters
     params = BaseParameters(wheel_friction=0.004)  # friction: the integral holds a non-zero torque
     controller, loop, command = steady_state_under_friction(params, offline, plant)
     before = loop.run(0.05, command)[-1].step
@@ -164,7 +163,6 @@ def test_gain_change_is_bumpless(offline, plant) -> None:
 
 
 def test_torque_limit_change_keeps_the_integral(offline, plant) -> None:
-    from omnibase_model import BaseParameters
     params = BaseParameters(wheel_friction=0.004)
     controller, loop, command = steady_state_under_friction(params, offline, plant)
     before = loop.run(0.05, command)[-1].step
@@ -358,3 +356,12 @@ def test_a_stall_costs_no_more_torque_than_its_tracking_error(params, default_se
     assert_allclose(step.pid.integral, np.add(before.pid.integral, np.multiply(step.pid.error, max_dt)),
                     rtol=1e-9, atol=1e-15)
     assert not any(step.pid.saturated)
+
+
+def test_the_float_form_reads_the_derived_constants() -> None:
+    """E, E^-1 and the diagonal of M come from one :class:`DerivedConstants`, not private copies."""
+    params = BaseParameters(wheel_radius=0.05, base_radius=0.2)
+    controller = WheelController(params, GAINS)
+    assert controller.constants == DerivedConstants.of(params)
+    np.testing.assert_array_equal(controller._wheel_matrix_t, wheel_matrix(params).T)
+    assert not {'_inverse_rows', '_m11', '_m33'} & set(vars(controller))

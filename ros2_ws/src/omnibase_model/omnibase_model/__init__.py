@@ -23,6 +23,9 @@ definition). Which file holds what:
 ``observables.py``
     The published quantities of one state (eta, Omega_r, H, port powers, lambda, F_r, F) in
     scalar closed form: the simulator's fast path of the port-Hamiltonian functions.
+``derived_constants.py``
+    The constants derived from the parameters (diagonal of M, k, the rows of E and E^-1, ...)
+    as floats, read by the integrators, the observables and the controller.
 ``integrators.py``
     The passive implicit midpoint integrator (one base; N bases with numpy), solved without
     iteration so that H_{k+1} - H_k = dt u^T y_m, and an RK4 reference.
@@ -57,6 +60,7 @@ from .bond_graph import (
     figure4_graph,
     state_storages,
 )
+from .derived_constants import DerivedConstants
 from .exceptions import InputError, OmnibaseError, ParameterError, StepRefusedError
 from .integrators import BatchMidpointIntegrator, MidpointIntegrator, StepResult, rk4_step
 from .observables import Observation, StateReadout
@@ -82,7 +86,7 @@ from .lagrange import (
     null_space_basis,
     reduced_dynamics,
 )
-from .newton import NewtonResult, coriolis_matrix, friction_matrix, mass_matrix, newton_dynamics
+from .newton import NewtonResult, coriolis_matrix, friction_matrix, mass_matrix, momentum_from_twist, newton_dynamics
 from .base_parameters import BaseParameters
 from .pid import (
     MAX_GAINS,
@@ -117,6 +121,7 @@ __all__ = [
     'Bond',
     'BondGraph',
     'CausalGraph',
+    'DerivedConstants',
     'EffortSource',
     'Element',
     'Equations',
@@ -173,6 +178,7 @@ __all__ = [
     'lyapunov',
     'lyapunov_rate',
     'mass_matrix',
+    'momentum_from_twist',
     'newton_dynamics',
     'null_space_basis',
     'output',

@@ -58,6 +58,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import InputError, ParameterError
 from .base_parameters import BaseParameters
+from .derived_constants import DerivedConstants
 from .port_hamiltonian import state_derivative
 from .validation import INPUT_SIZE, STATE_SIZE, as_array, as_vector
 
@@ -108,35 +109,32 @@ class _Constants(NamedTuple):
     two_pi_lo: float
 
     @classmethod
-    def build(cls, params: BaseParameters, dt: float) -> _Constants:
-        """Check ``dt`` (ParameterError naming it) and precompute the step constants."""
+    def build(cls, d: DerivedConstants, dt: float) -> _Constants:
+        """Check ``dt`` (ParameterError naming it) and add the dt-dependent constants to ``d``."""
         if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (math.isfinite(dt) and dt > 0):
             raise ParameterError('dt', dt, 'must be a finite number > 0')
         dt = float(dt)
-        r, L, b = params.wheel_radius, params.base_radius, params.wheel_friction
-        m11, _, m33 = params.mass_matrix_diagonal
-        c_xy, _, c_phi = params.damping_diagonal
-        alpha3 = dt * c_phi / (2.0 * m33)
-        one_plus_a = 1.0 + dt * c_xy / (2.0 * m11)
-        s3 = 0.5 * math.sqrt(3.0) / r
+        r, L = d.wheel_radius, d.base_radius
+        alpha3 = dt * d.damping_phi / (2.0 * d.m33)
+        one_plus_a = 1.0 + dt * d.damping_xy / (2.0 * d.m11)
         return cls(
             dt=dt,
             half_dt=0.5 * dt,
             a3=(1.0 - alpha3) / (1.0 + alpha3),
             b3=dt / (1.0 + alpha3),
-            half_inv_m33=0.5 / m33,
+            half_inv_m33=d.half_inv_m33,
             one_plus_a=one_plus_a,
             one_plus_a_sq=one_plus_a * one_plus_a,
-            beta=dt * params.coriolis_coefficient / (2.0 * m11),
-            inv_m11=1.0 / m11,
-            two_m11=2.0 * m11,
-            l_over_r=L / r,
-            sqrt3_half_inv_r=s3,
+            beta=dt * d.coriolis / (2.0 * d.m11),
+            inv_m11=d.inv_m11,
+            two_m11=d.two_m11,
+            l_over_r=d.l_over_r,
+            sqrt3_half_inv_r=d.sqrt3_half_inv_r,
             dt_l_over_r=dt * L / r,
             half_dt_inv_r=0.5 * dt / r,
-            sqrt3_half_dt_inv_r=dt * s3,
-            b_over_dt=b / dt,
-            inv_r=1.0 / r,
+            sqrt3_half_dt_inv_r=dt * d.sqrt3_half_inv_r,
+            b_over_dt=d.wheel_friction / dt,
+            inv_r=d.inv_r,
             inv_two_pi=1.0 / (2.0 * math.pi),
             two_pi_hi=_TWO_PI_HI,
             two_pi_lo=_TWO_PI_LO,
@@ -155,7 +153,9 @@ class MidpointIntegrator:
 
     def __init__(self, params: BaseParameters, dt: float) -> None:
         self.params = params
-        self._c = _Constants.build(params, dt)
+        self.constants = DerivedConstants.of(params)
+        """The parameter-only constants the step reads."""
+        self._c = _Constants.build(self.constants, dt)
 
     @property
     def dt(self) -> float:
@@ -264,7 +264,9 @@ class BatchMidpointIntegrator:
 
     def __init__(self, params: BaseParameters, dt: float, states: ArrayLike, threads: int = 1) -> None:
         self.params = params
-        self._c = _Constants.build(params, dt)
+        self.constants = DerivedConstants.of(params)
+        """The parameter-only constants the step reads."""
+        self._c = _Constants.build(self.constants, dt)
         initial = as_array(states, 'states', (None, STATE_SIZE))
         n = initial.shape[0]
         self.state: Array = np.array(initial.T, order='C')

@@ -20,11 +20,13 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .kinematics import input_matrix, input_matrix_rate
+from .kinematics import chassis_to_world, input_matrix, input_matrix_rate
 from .base_parameters import BaseParameters
 from .validation import as_vector
 
-__all__ = ['NewtonResult', 'coriolis_matrix', 'friction_matrix', 'mass_matrix', 'newton_dynamics']
+__all__ = [
+    'NewtonResult', 'coriolis_matrix', 'friction_matrix', 'mass_matrix', 'momentum_from_twist', 'newton_dynamics',
+]
 
 Array = NDArray[np.float64]
 
@@ -57,6 +59,11 @@ def mass_matrix(params: BaseParameters, phi: float = 0.0) -> Array:
     G = input_matrix(params, phi)
     M_b = np.diag([params.base_mass, params.base_mass, params.base_inertia])
     return M_b + params.wheel_inertia * (G @ G.T)  # (7)
+
+
+def momentum_from_twist(params: BaseParameters, phi: float, eta: ArrayLike) -> Array:
+    r"""Fixed-frame momentum of a chassis twist, :math:`\tilde p = M \dot q = M R(q)^T \eta` (19), (1); shape (3,)."""
+    return mass_matrix(params) @ chassis_to_world(phi, eta)  # (19), (1)
 
 
 def friction_matrix(params: BaseParameters, phi: float = 0.0) -> Array:

@@ -26,6 +26,7 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 from .base_parameters import BaseParameters
+from .derived_constants import DerivedConstants
 
 __all__ = ['Observation', 'StateReadout']
 
@@ -57,32 +58,27 @@ class StateReadout:
     """Evaluates :class:`Observation` for states ``[x, y, phi, p1, p2, p3, ...]`` of one base."""
 
     def __init__(self, params: BaseParameters) -> None:
-        r, L = params.wheel_radius, params.base_radius
-        m11, _, m33 = params.mass_matrix_diagonal
-        c_xy, _, c_phi = params.damping_diagonal
-        self._inv_m11, self._inv_m33 = 1.0 / m11, 1.0 / m33
-        self._c_xy, self._c_phi = c_xy, c_phi
-        self._k = params.coriolis_coefficient
-        self._b, self._j = params.wheel_friction, params.wheel_inertia
-        self._inv_r, self._s3r, self._lr = 1.0 / r, 0.5 * math.sqrt(3.0) / r, L / r
+        self.constants = DerivedConstants.of(params)
+        """The parameter-only constants the closed forms read."""
 
     def observe(self, state: Sequence[float], u: Sequence[float]) -> Observation:
         """The quantities at ``state`` (6 or more floats) under the held ``u`` (6 floats)."""
         _, _, phi, p1, p2, p3 = state[:6]
         fex, fey, te, t1, t2, t3 = u
-        ir, s3r, lr = self._inv_r, self._s3r, self._lr
+        d = self.constants
+        ir, s3r, lr, im11, im33, k = d.inv_r, d.sqrt3_half_inv_r, d.l_over_r, d.inv_m11, d.inv_m33, d.coriolis
         c, s = math.cos(phi), math.sin(phi)
-        qx, qy, w = p1 * self._inv_m11, p2 * self._inv_m11, p3 * self._inv_m33  # qdot = M^-1 p (20)
+        qx, qy, w = p1 * im11, p2 * im11, p3 * im33  # qdot = M^-1 p (20)
         ex, ey = c * qx + s * qy, c * qy - s * qx  # eta = R qdot (1)
         omega = _wheel_rates(ex, ey, w, ir, s3r, lr)  # Omega_r = E eta (3)
         # G tau = R^T E^T tau (3), (4)
         gx_c, gy_c = ((t1 + t3) * 0.5 - t2) * ir, (t1 - t3) * s3r
-        ax = (-self._k * w * qy - self._c_xy * qx + fex + c * gx_c - s * gy_c) * self._inv_m11  # qddot (21)
-        ay = (self._k * w * qx - self._c_xy * qy + fey + s * gx_c + c * gy_c) * self._inv_m11
-        az = (-self._c_phi * w + te + (t1 + t2 + t3) * lr) * self._inv_m33
+        ax = (-k * w * qy - d.damping_xy * qx + fex + c * gx_c - s * gy_c) * im11  # qddot (21)
+        ay = (k * w * qx - d.damping_xy * qy + fey + s * gx_c + c * gy_c) * im11
+        az = (-d.damping_phi * w + te + (t1 + t2 + t3) * lr) * im33
         # Rdot qdot + R qddot, then Omegadot = E (...) (6)
         omega_dot = _wheel_rates(w * ey + c * ax + s * ay, -w * ex - s * ax + c * ay, az, ir, s3r, lr)
-        b, j = self._b, self._j
+        b, j = d.wheel_friction, d.wheel_inertia
         lam = (t1 - b * omega[0] - j * omega_dot[0], t2 - b * omega[1] - j * omega_dot[1],
                t3 - b * omega[2] - j * omega_dot[2])  # (5)
         fx_c, fy_c = ((lam[0] + lam[2]) * 0.5 - lam[1]) * ir, (lam[0] - lam[2]) * s3r  # E^T lambda

@@ -107,8 +107,8 @@ def test_port_hamiltonian_structure(friction: bool, draw_cases, geometric_wheel_
         assert np.all(g[:3] == 0)
 
 
-MODULES = ['base_parameters', 'bond_graph', 'exceptions', 'integrators', 'kinematics', 'lagrange', 'newton',
-           'observables', 'pid', 'port_hamiltonian', 'validation']
+MODULES = ['base_parameters', 'bond_graph', 'derived_constants', 'exceptions', 'integrators', 'kinematics', 'lagrange',
+           'newton', 'observables', 'pid', 'port_hamiltonian', 'validation']
 
 
 @pytest.mark.parametrize('module_name', MODULES)
