@@ -21,6 +21,7 @@ from ros_harness import NodeProcess, call_until_answered, executable, spin_until
 
 RATE = 200  # Hz: the simulator's publish rate = the control period in lockstep = the player's rate
 SECOND = 1_000_000_000
+RUN_HISTORY = 20_000  # messages per topic the test keeps unread: more than the longest run (9 s at RATE)
 
 
 def _simulator_missing() -> str | None:
@@ -85,10 +86,13 @@ def closed_loop(test_node, tmp_path):
     def run(duration: float, scenario: str | None = None, controller: Mapping[str, Any] | None = None,
             simulator: Mapping[str, Any] | None = None, during=None) -> Run:
         result = Run()
+        # Histories that hold a whole run: a loaded test process that reads late still gets every
+        # message (with 100, the lockstep run outran it under two CPU burners and samples were lost).
         subscriptions = [
-            test_node.create_subscription(Odometry, 'odom', lambda m: result.odom.__setitem__(stamp_ns(m), m), 100),
+            test_node.create_subscription(Odometry, 'odom', lambda m: result.odom.__setitem__(stamp_ns(m), m),
+                                          RUN_HISTORY),
             test_node.create_subscription(ControllerState, 'controller_state',
-                                          lambda m: result.states.__setitem__(stamp_ns(m), m), 100)]
+                                          lambda m: result.states.__setitem__(stamp_ns(m), m), RUN_HISTORY)]
         sim = NodeProcess('omnibase_sim', 'simulator', params={
             'lockstep': True, 'real_time_factor': 0.0, 'publish_rate': RATE, 'start_paused': True,
             **(simulator or {})})
