@@ -16,8 +16,23 @@ from rclpy.signals import SignalHandlerOptions
 SIGNAL_CHECK_PERIOD = 0.2  # s: how often the executor returns to Python, where signals are handled
 
 
+class _Signals:
+    """SIGINT or SIGTERM seen by this process's run."""
+
+    spinning = False
+    received = False
+
+
 def _interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
+    """SIGINT/SIGTERM: end the spin when it next returns to Python; before the spin, at once.
+
+    An exception raised from the handler during the spin can land inside a call into rclpy's C
+    extension (taking a message), which pybind11 reports as a RuntimeError ('Unable to convert
+    call argument'), a traceback instead of a clean stop; so the spin only notes it.
+    """
+    if not _Signals.spinning:
+        raise KeyboardInterrupt
+    _Signals.received = True
 
 
 class RunContext(Context):
@@ -51,10 +66,13 @@ def _spin(context: Context, nodes: Sequence[Node], executor: Executor) -> None:
     """Spin like ``rclpy.spin``, but come back to Python now and then so that signals are seen."""
     for node in nodes:
         executor.add_node(node)
+    _Signals.spinning = True
     try:
-        while context.ok() and not (isinstance(context, RunContext) and context.end_requested):
+        while (context.ok() and not _Signals.received
+               and not (isinstance(context, RunContext) and context.end_requested)):
             executor.spin_once(timeout_sec=SIGNAL_CHECK_PERIOD)
     finally:
+        _Signals.spinning = False
         for node in nodes:
             executor.remove_node(node)
         executor.shutdown()
@@ -104,6 +122,7 @@ def _run(context: Context, makers: Sequence[Callable[[], Node]], args: Sequence[
          executor: Callable[..., Executor]) -> int:
     rclpy.init(args=list(args) if args is not None else None, context=context,
                signal_handler_options=SignalHandlerOptions.NO)
+    _Signals.received = False
     signal.signal(signal.SIGINT, _interrupt)
     signal.signal(signal.SIGTERM, _interrupt)
     nodes: list[Node] = []

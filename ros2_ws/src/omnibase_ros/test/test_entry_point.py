@@ -2,6 +2,7 @@
 several nodes with each node's last action, also when a node ends it."""
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -79,6 +80,18 @@ def test_the_exit_code_is_the_first_failure_a_node_reported(restored_signals) ->
     makers = [_Recording.node('fine'), _Recording.node('failed', ends_run=True, exit_code=3),
               _Recording.node('also_failed', exit_code=4)]
     assert run_nodes(makers, ['run_nodes_test']) == 3
+
+
+def test_sigterm_during_the_spin_stops_every_node_with_its_last_action(restored_signals) -> None:
+    # The handler only notes the signal: raised inside a call into rclpy's C extension it became a
+    # RuntimeError and a traceback (a simulator stopped by the orchestrator under load).
+    def signaller(**kwargs):
+        node = rclpy.create_node('signaller', **kwargs)
+        node.create_timer(0.05, lambda: os.kill(os.getpid(), signal.SIGTERM))
+        return node
+
+    assert run_nodes([_Recording.node('first'), signaller, _Recording.node('last')], ['run_nodes_test']) == 0
+    assert _Recording.actions == [('first', True), ('last', True)]
 
 
 def test_an_invalid_node_is_exit_code_two_and_the_others_still_stop(restored_signals, capsys) -> None:
