@@ -10,8 +10,8 @@ time (LOCKSTEP protocol). Command ages (and the stamp given to an unstamped comm
 on the node clock, in lockstep on the stamp of the latest joint state, so that the lockstep loop
 is deterministic whatever the node clock. This class only wires them to topics.
 
-joint_states and odom are read, wheel_torque_cmd and controller_state written, as CDR bytes
-(:mod:`omnibase_control.controller_messages`). Free running, the stale backlog of joint states
+joint_states, odom and cmd_vel are read, wheel_torque_cmd and controller_state written, as CDR
+bytes (:mod:`omnibase_control.controller_messages`, :mod:`omnibase_control.twist_messages`). Free running, the stale backlog of joint states
 after this process was stopped is skipped (see ControlTiming).
 
 Frames: a TwistStamped whose frame_id is ``odom`` or ``base_link`` (with ``frame_prefix``) is taken
@@ -45,7 +45,7 @@ from sensor_msgs.msg import JointState
 from omnibase_msgs.msg import ControllerState, WheelTorqueCommand
 from omnibase_ros.contract import (CHASSIS_FRAME, CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, FIXED_FRAME,
                                    JOINT_STATES_TOPIC, ODOM_TOPIC, WHEEL_TORQUE_CMD_TOPIC, wheel_joint_names)
-from omnibase_ros.conversions import all_finite, time_to_ns
+from omnibase_ros.conversions import all_finite
 from omnibase_ros.entry_point import run_node
 from omnibase_ros.parameters import declare_parameters
 from omnibase_ros.qos import STREAM_DEPTH
@@ -56,8 +56,9 @@ from .controller_messages import ControllerStateWriter, JointStateBytes, Odometr
 from .controller_parameters import (CONTROLLER_PARAMETERS, GAIN_NAMES, LIMIT_NAMES, base_parameters,
                                     change_problem, command_limits, pid_gains)
 from .gain_design import loop_summary
-from .inputs import TWIST, TWIST_STAMPED, JointStateReader, choose_cmd_vel_type, odometry_yaw, planar_twist
+from .inputs import TWIST, TWIST_STAMPED, JointStateReader, choose_cmd_vel_type, odometry_yaw
 from .throttle import Throttle
+from .twist_messages import read_twist, read_twist_stamped
 from .velocity_commands import VelocityCommand
 from .wheel_controller import CommandStatus, WheelController
 
@@ -103,9 +104,11 @@ class ControllerNode(Node):
 
         self._torque_pub = self.create_publisher(WheelTorqueCommand, WHEEL_TORQUE_CMD_TOPIC, STREAM_DEPTH)
         self._state_pub = self.create_publisher(ControllerState, CONTROLLER_STATE_TOPIC, STREAM_DEPTH)
+        # odom first: an executor takes the ready messages in this order, and the simulator's odom of
+        # an instant goes out before its joint state, so the state's answer finds its pose in hand
+        self._odom_sub = self.create_subscription(Odometry, ODOM_TOPIC, self._on_odom, _STATE_DEPTH, raw=True)
         self._joint_sub = self.create_subscription(JointState, JOINT_STATES_TOPIC, self._on_joint_state, _STATE_DEPTH,
                                                    raw=True)
-        self._odom_sub = self.create_subscription(Odometry, ODOM_TOPIC, self._on_odom, _STATE_DEPTH, raw=True)
         self._cmd_topic = self.resolve_topic_name(CMD_VEL_TOPIC)
         self._cmd_sub = None
         self._cmd_type: str | None = None
@@ -168,7 +171,7 @@ class ControllerNode(Node):
         if self._cmd_sub is not None:
             self.destroy_subscription(self._cmd_sub)
         callback = self._on_twist_stamped if type_name == TWIST_STAMPED else self._on_twist
-        self._cmd_sub = self.create_subscription(_TYPES[type_name], self._cmd_topic, callback, 10)
+        self._cmd_sub = self.create_subscription(_TYPES[type_name], self._cmd_topic, callback, 10, raw=True)
         self._cmd_type = type_name
 
     def _poll_graph(self) -> None:
@@ -212,18 +215,28 @@ class ControllerNode(Node):
                        f"taken as command_frame {self._values['command_frame']}")
         return self._values['command_frame']
 
-    def _on_twist(self, msg: Twist) -> None:
-        self._submit(VelocityCommand(self._now_ns(), self._values['command_frame'], planar_twist(msg)))
+    def _on_twist(self, data: bytes) -> None:
+        try:
+            velocity = read_twist(data)
+        except ValueError as error:
+            self._warn('cmd_vel bytes', f'cmd_vel ignored: {error}')
+            return
+        self._submit(VelocityCommand(self._now_ns(), self._values['command_frame'], velocity))
 
-    def _on_twist_stamped(self, msg: TwistStamped) -> None:
-        stamp = time_to_ns(msg.header.stamp)
+    def _on_twist_stamped(self, data: bytes) -> None:
+        try:
+            msg = read_twist_stamped(data)
+        except ValueError as error:
+            self._warn('cmd_vel bytes', f'cmd_vel ignored: {error}')
+            return
+        stamp = msg.stamp_ns
         if not self._lockstep:
             now = self._now_ns()
             if stamp == 0:
                 self._warn('cmd_vel stamp zero', 'cmd_vel stamped zero: taken as stamped now')
                 stamp = now
             stamp = min(stamp, now)  # a clock ahead of ours must not delay the command
-        self._submit(VelocityCommand(stamp, self._frame_of(msg.header.frame_id), planar_twist(msg.twist)))
+        self._submit(VelocityCommand(stamp, self._frame_of(msg.frame_id), msg.velocity))
 
     def _submit(self, command: VelocityCommand) -> None:
         refusal = self._core.submit(command, self._now_ns())

@@ -1,4 +1,4 @@
-"""Reading the controller's input messages: joint states, odom yaw, twists, and which cmd_vel type to take.
+"""Reading the controller's input messages: joint states, odom yaw, and which cmd_vel type to take.
 
 Duck-typed on the message fields, so the functions are tested with real messages but need no node.
 """
@@ -10,7 +10,7 @@ from typing import NamedTuple
 
 from omnibase_ros.conversions import all_finite, quaternion_to_yaw
 
-__all__ = ['TWIST', 'TWIST_STAMPED', 'JointStateReader', 'choose_cmd_vel_type', 'odometry_yaw', 'planar_twist']
+__all__ = ['TWIST', 'TWIST_STAMPED', 'JointStateReader', 'choose_cmd_vel_type', 'odometry_yaw']
 
 TWIST = 'geometry_msgs/msg/Twist'
 TWIST_STAMPED = 'geometry_msgs/msg/TwistStamped'
@@ -72,11 +72,6 @@ def odometry_yaw(orientation: Sequence[float]) -> float:
     if not abs(norm - 1.0) < _UNIT_TOLERANCE:  # also NaN, Inf and overflow
         raise ValueError(f'odom pose.pose.orientation {tuple(q)} is not a unit quaternion')
     return quaternion_to_yaw(q)
-
-
-def planar_twist(twist) -> tuple[float, float, float]:
-    """[linear.x, linear.y, angular.z] of a ``geometry_msgs/Twist``; the other components do not apply."""
-    return (float(twist.linear.x), float(twist.linear.y), float(twist.angular.z))
 
 
 def choose_cmd_vel_type(current: str | None, publisher_types: Iterable[str]) -> str | None:

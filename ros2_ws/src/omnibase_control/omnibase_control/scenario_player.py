@@ -7,8 +7,10 @@ on the node clock (sim time under ``use_sim_time``):
 
 - ``lockstep: false``: on a timer at ``rate`` Hz, stamped with the node clock.
 - ``lockstep: true`` (LOCKSTEP protocol): on every ``/clock`` tick that reaches a control-period
-  time t (a multiple of 1/``rate``), the command valid at t stamped t. ``rate`` must then equal the
-  simulator's publish rate.
+  time t (a multiple of 1/``rate``), the command valid at the next period time t + 1/``rate``,
+  stamped with it (on the first tick also the command of t). The controller then holds the command
+  of each state before the state arrives, and answers it without waiting for this node: one hop
+  less per control period. ``rate`` must then equal the simulator's publish rate.
 
 Scenario time 0 is the first tick (``start_time: -1``) or the clock time ``start_time``; the latter
 makes lockstep runs independent of when the player saw its first tick. At the end it publishes a
@@ -29,18 +31,19 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMessage
 
 from omnibase_ros.contract import CHASSIS_FRAME, CLOCK_TOPIC, CMD_VEL_TOPIC
-from omnibase_ros.conversions import time_from_ns, time_to_ns
 from omnibase_ros.entry_point import run_node
 from omnibase_ros.parameters import ParameterSpec, declare_parameters
 from omnibase_ros.qos import STREAM_DEPTH
 
 from .scenario import load_scenario, resolve_scenario
+from .twist_messages import TwistWriter, read_clock
 
 __all__ = ['PLAYER_PARAMETERS', 'ScenarioPlayer', 'main']
 
 _TICK_TOLERANCE_NS = 1000  # a /clock within 1 us of a control-period time is at that time
 _ZERO = (0.0, 0.0, 0.0)
 _WATCH_PERIOD = 0.05  # s, wall: new cmd_vel subscribers, the /clock publisher
+_THROTTLE = 2.0  # s between repeats of one warning
 _FINAL_ACK_WAIT = 0.25  # s, wall
 
 PLAYER_PARAMETERS = (
@@ -78,14 +81,16 @@ class ScenarioPlayer(Node):
         self._period_ns = round(1e9 / v['rate'])
         self._start_ns: int | None = None if v['start_time'] < 0.0 else round(v['start_time'] * 1e9)
         self._fixed_start = self._start_ns is not None
-        self._last_ns: int | None = None
+        self._last_clock_ns: int | None = None
         self._last_period: int | None = None
+        self._ahead_ns: int | None = None  # lockstep: the latest period time whose command is out
         self._done = False
-        self._last_msg: Twist | TwistStamped | None = None
+        self._writer = TwistWriter(self._stamped)
+        self._last_msg: bytes | None = None
         self._publisher = self.create_publisher(TwistStamped if self._stamped else Twist, CMD_VEL_TOPIC, STREAM_DEPTH)
         if v['lockstep']:
             qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-            self._clock_sub = self.create_subscription(ClockMessage, CLOCK_TOPIC, self._on_clock, qos)
+            self._clock_sub = self.create_subscription(ClockMessage, CLOCK_TOPIC, self._on_clock, qos, raw=True)
         else:
             self.create_timer(1.0 / v['rate'], self._on_timer)
         self._lockstep = v['lockstep']
@@ -119,51 +124,74 @@ class ScenarioPlayer(Node):
                 self._publish(self._start_ns, segment.frame, segment.velocity)
         self._subscribers = subscribers
 
-    def _on_timer(self) -> None:
-        self._play(self.get_clock().now().nanoseconds)
-
-    def _on_clock(self, msg: ClockMessage) -> None:
-        t = time_to_ns(msg.clock)
-        if self._last_ns is not None and t < self._last_ns:
+    def _on_clock(self, data: bytes) -> None:
+        try:
+            t = read_clock(data)
+        except ValueError as error:
+            self.get_logger().warning(f'/clock ignored: {error}', throttle_duration_sec=_THROTTLE)
+            return
+        if self._last_clock_ns is not None and t < self._last_clock_ns:
             self.get_logger().info(f'clock went back to {t * 1e-9:.3f} s: scenario restarts')
-            self._last_period = None
+            self._last_period = self._ahead_ns = None
             self._start_ns = self._start_ns if self._fixed_start else None
             self._done = False
+        self._last_clock_ns = t
         period = (t + _TICK_TOLERANCE_NS) // self._period_ns
         at_period_time = t - period * self._period_ns <= _TICK_TOLERANCE_NS
         if at_period_time and (self._last_period is None or period > self._last_period):
             self._last_period = period
-            self._play(t)
+            self._on_tick(t)
 
-    def _play(self, t: int) -> None:
-        """Publish the command valid at clock time ``t`` (ns), stamped ``t``."""
-        self._last_ns = t
+    def _on_tick(self, t: int) -> None:
+        """Lockstep, at the period time ``t``: the command of t + period (and of t if not out yet)."""
         if self._start_ns is None:
-            if not self._lockstep and not self._publisher.get_subscription_count():
-                return  # nobody would hear the start of the scenario yet (discovery takes seconds)
+            self._start_ns = t
+        ended = self._ended(t)
+        last = t if ended else t + self._period_ns  # at the end: no command beyond it
+        first = t if self._ahead_ns is None or self._ahead_ns < t else self._ahead_ns + self._period_ns
+        for stamp in range(first, last + 1, self._period_ns):
+            self._play(stamp)
+        self._ahead_ns = last if self._ahead_ns is None else max(last, self._ahead_ns)
+        if ended:
+            self._finish(t)
+
+    def _on_timer(self) -> None:
+        t = self.get_clock().now().nanoseconds
+        if self._play(t) and self._ended(t):
+            self._finish(t)
+
+    def _ended(self, t: int) -> bool:
+        """Whether the scenario has ended by clock time ``t`` (ns)."""
+        start = self._start_ns
+        return start is not None and t >= start and self._scenario.segment_at((t - start) * 1e-9) is None
+
+    def _play(self, t: int) -> bool:
+        """Publish the command valid at clock time ``t`` (ns), stamped ``t``; False if nobody would hear it yet."""
+        if self._start_ns is None:
+            if not self._publisher.get_subscription_count():
+                return False  # nobody would hear the start of the scenario yet (discovery takes seconds)
             self._start_ns = t
         segment = self._scenario.segment_at((t - self._start_ns) * 1e-9)
-        if segment is not None:
+        if segment is None:
+            self._publish(t, CHASSIS_FRAME, _ZERO)
+        else:
             self._publish(t, segment.frame, segment.velocity)
+        return True
+
+    def _finish(self, t: int) -> None:
+        """The scenario ended at clock time ``t``: say so once, and exit with ``exit_when_done``."""
+        if self._done:
             return
-        self._publish(t, CHASSIS_FRAME, _ZERO)
-        if t >= self._start_ns and not self._done:
-            self._done = True
-            self.get_logger().info(f"scenario '{self._scenario.name}' done at clock time {t * 1e-9:.3f} s")
-            if self._exit_when_done:
-                # Time for the last command to arrive, well inside a lockstep timeout: in lockstep
-                # the controller waits for the next stamped command until this publisher is gone.
-                self._publisher.wait_for_all_acked(Duration(seconds=_FINAL_ACK_WAIT))
-                rclpy.try_shutdown(context=self.context)
+        self._done = True
+        self.get_logger().info(f"scenario '{self._scenario.name}' done at clock time {t * 1e-9:.3f} s")
+        if self._exit_when_done:
+            # Time for the last command to arrive, well inside a lockstep timeout: in lockstep
+            # the controller waits for the next stamped command until this publisher is gone.
+            self._publisher.wait_for_all_acked(Duration(seconds=_FINAL_ACK_WAIT))
+            rclpy.try_shutdown(context=self.context)
 
     def _publish(self, t: int, frame: str, velocity: tuple[float, float, float]) -> None:
-        twist = Twist()
-        twist.linear.x, twist.linear.y, twist.angular.z = velocity
-        msg = twist
-        if self._stamped:
-            msg = TwistStamped(twist=twist)
-            msg.header.stamp = time_from_ns(t)
-            msg.header.frame_id = self._prefix + frame
+        msg = self._writer.pack(t, self._prefix + frame, velocity)
         self._publisher.publish(msg)
         self._last_msg = msg
 

@@ -1,16 +1,12 @@
-"""Input messages: wheel rates by joint name, the planar part of a twist, the cmd_vel type choice."""
+"""Input messages: wheel rates by joint name, the odom yaw, the cmd_vel type choice."""
 from __future__ import annotations
 
 import math
 
 import pytest
 
-pytest.importorskip('geometry_msgs.msg')
-from geometry_msgs.msg import Twist, Vector3  # noqa: E402
-
-from omnibase_control.inputs import (TWIST, TWIST_STAMPED, JointStateReader, choose_cmd_vel_type,  # noqa: E402
-                                     odometry_yaw, planar_twist)
-from omnibase_control.throttle import Throttle  # noqa: E402
+from omnibase_control.inputs import TWIST, TWIST_STAMPED, JointStateReader, choose_cmd_vel_type, odometry_yaw
+from omnibase_control.throttle import Throttle
 
 NAMES = ['r1_wheel_1_joint', 'r1_wheel_2_joint', 'r1_wheel_3_joint']
 
@@ -48,11 +44,6 @@ def test_odometry_yaw_refuses_what_is_not_a_unit_quaternion(quaternion) -> None:
 def test_odometry_yaw_of_a_unit_quaternion() -> None:
     yaw = 2.5
     assert odometry_yaw((0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))) == pytest.approx(yaw, abs=1e-15)
-
-
-def test_planar_twist_takes_x_y_and_yaw() -> None:
-    twist = Twist(linear=Vector3(x=0.1, y=0.2, z=5.0), angular=Vector3(x=6.0, y=7.0, z=0.3))
-    assert planar_twist(twist) == (0.1, 0.2, 0.3)
 
 
 @pytest.mark.parametrize('current, publishers, chosen', [

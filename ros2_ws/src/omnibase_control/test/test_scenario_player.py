@@ -27,7 +27,7 @@ def scenario_file(tmp_path):
     return path
 
 
-def test_lockstep_commands_at_control_period_ticks_stamped_with_them(test_node, scenario_file) -> None:
+def test_lockstep_commands_one_period_ahead_of_the_control_period_ticks(test_node, scenario_file) -> None:
     received = Collector()
     test_node.create_subscription(TwistStamped, 'cmd_vel', received, 100)
     clock = test_node.create_publisher(Clock, '/clock', QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
@@ -37,10 +37,15 @@ def test_lockstep_commands_at_control_period_ticks_stamped_with_them(test_node, 
         assert spin_until(test_node, lambda: 'lockstep: /clock publisher found' in player.output(), 20.0)
         assert spin_until(test_node, lambda: len(received) >= 1, 5.0)  # the command of start_time, announced
         announced = received.messages[0]
-        for step in range(1, 41):  # physics ticks of 1 ms: 0.001 ... 0.040 s
+        for step in range(1, 31):  # physics ticks of 1 ms: 0.001 ... 0.030 s, the end
             clock.publish(Clock(clock=time_from_ns(step * 1_000_000)))
-            spin_until(test_node, lambda: False, 0.01)
-        assert player.wait(10.0) == 0, player.output()
+            if step % 5 == 0 and step < 30:  # a control-period tick t: the command of t + 5 ms, before any later tick
+                ahead = (step + 5) * 1_000_000
+                assert spin_until(test_node, lambda: ahead in [time_to_ns(m.header.stamp) for m in received.messages],
+                                  5.0), f'no command stamped {ahead} ns after the tick at {step} ms'
+            else:
+                spin_until(test_node, lambda: False, 0.01)
+        assert player.wait(10.0) == 0, player.output()  # done at the tick of the end, 0.03 s
     stamps = [time_to_ns(m.header.stamp) for m in received.messages[1:]]
     assert time_to_ns(announced.header.stamp) == 0 and announced.twist.linear.x == 0.1
     assert stamps == [5_000_000 * k for k in range(1, 7)]  # only control-period ticks, until the end at 0.03 s
@@ -50,7 +55,7 @@ def test_lockstep_commands_at_control_period_ticks_stamped_with_them(test_node, 
     assert odom.header.frame_id == 'odom' and (odom.twist.linear.y, odom.twist.angular.z) == (0.2, 0.5)
     final = by_stamp[30_000_000]
     assert (final.twist.linear.x, final.twist.linear.y, final.twist.angular.z) == (0.0, 0.0, 0.0)
-    assert 'done' in player.log_path.read_text()
+    assert 'done at clock time 0.030 s' in player.log_path.read_text()
 
 
 def test_twist_on_the_wall_clock_waits_for_a_subscriber_and_ends_with_a_zero_command(test_node, tmp_path) -> None:

@@ -40,6 +40,8 @@ MAX_YAW = math.pi
 
 def validate_torque(values: Sequence[float]) -> list[float]:
     """The three wheel torques (N m) as floats; InputError unless shape (3,) and all finite."""
+    if type(values) is tuple and len(values) == 3 and all(type(v) is float and math.isfinite(v) for v in values):
+        return list(values)  # what the CDR reader gives, once per command: no numpy
     return as_vector(values, 'torque', 3).tolist()
 
 

@@ -1,4 +1,4 @@
-"""The simulator's outgoing messages, serialised from a :class:`~omnibase_sim.simulation.Snapshot`.
+"""The simulator's outgoing messages, serialised from a :class:`~omnibase_sim.simulation.Snapshot`, and its torque command read.
 
 Frames follow REP 105 (``odom`` fixed, ``base_link`` chassis, both after ``frame_prefix``).
 Every message is packed here as CDR bytes (:mod:`omnibase_ros.cdr`) and published as such:
@@ -7,23 +7,37 @@ rclpy's conversion of message objects would cost more than the physics at these 
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Sequence
 from typing import NamedTuple
 
-from omnibase_ros.cdr import ENCAPSULATION, CdrLayout
+from omnibase_ros.cdr import ENCAPSULATION, CdrLayout, CdrReader
 from omnibase_ros.contract import CHASSIS_FRAME, FIXED_FRAME, wheel_joint_names
 from omnibase_ros.transforms import Joint, TransformMessage
 
 from .simulation import Snapshot
 
-__all__ = ['StateMessages', 'StatePayloads', 'clock_bytes', 'covariance_matrix']
+__all__ = ['StateMessages', 'StatePayloads', 'clock_bytes', 'covariance_matrix', 'read_torque_command']
 
 _CLOCK = CdrLayout().stamp().build()  # rosgraph_msgs/Clock
+_TORQUE = struct.Struct('<3d')  # WheelTorqueCommand.torque: float64[3]
 
 
 def clock_bytes(time_ns: int) -> bytes:
     """rosgraph_msgs/Clock at ``time_ns`` (>= 0) as CDR bytes."""
     return _CLOCK.pack(ENCAPSULATION, *divmod(time_ns, 1_000_000_000))
+
+
+def read_torque_command(data: bytes) -> tuple[int, tuple[float, float, float]]:
+    """(header stamp in ns, the three torques) of omnibase_msgs/WheelTorqueCommand CDR bytes.
+
+    Raises :class:`omnibase_ros.cdr.CdrError` (a ValueError) naming the field for truncated or
+    garbage bytes; the values are checked by :func:`omnibase_sim.input_checks.validate_torque`.
+    """
+    reader = CdrReader(data)
+    stamp = reader.stamp_ns()
+    reader.string('header.frame_id')
+    return stamp, reader.unpack(_TORQUE, 'torque', 8)
 
 
 def covariance_matrix(diagonal: Sequence[float]) -> list[float]:

@@ -7,10 +7,10 @@ midpoint integrator at ``physics_rate``, paces it against the monotonic clock at
 publish_rate`` steps and ``/clock`` every ``clock_period_steps`` steps and with each state, as
 CDR bytes packed by :mod:`omnibase_sim.messages`.  This node wires the loop to the graph:
 services, parameter changes and the disturbance subscription run in the executor of the main
-thread and go through the loop's lock.  Torque commands are taken by the physics thread itself
-once per wake-up (``steps_per_wakeup``) when running free (no executor wake-up, no contention for
-the interpreter lock at the command rate) and delivered by the executor in lockstep, where the
-physics thread sleeps until the awaited one arrives.
+thread and go through the loop's lock.  Torque commands, read as CDR bytes, are taken by the
+physics thread itself once per wake-up (``steps_per_wakeup``) when running free (no executor
+wake-up, no contention for the interpreter lock at the command rate) and delivered by the
+executor in lockstep, where the physics thread sleeps until the awaited one arrives.
 
 Inputs take effect at the next physics step (commands running free: at the next wake-up); in
 lockstep at the next control-period boundary, so that the trajectory depends only on the
@@ -38,7 +38,6 @@ from omnibase_msgs.srv import ResetState, StepSimulation
 from omnibase_ros.contract import (CLOCK_TOPIC, DIAGNOSTICS_TOPIC, DISTURBANCE_TOPIC, ENERGY_TOPIC, FIXED_FRAME,
                                    JOINT_STATES_TOPIC, ODOM_TOPIC, ROBOT_DESCRIPTION_TOPIC, ROLLING_FORCES_TOPIC,
                                    TF_TOPIC, WHEEL_TORQUE_CMD_TOPIC)
-from omnibase_ros.conversions import time_to_ns
 from omnibase_ros.entry_point import run_node, shutdown_trigger
 from omnibase_ros.parameters import ParameterValueError, declare_parameters
 from omnibase_ros.polling import NeverExecuted, taken_messages
@@ -59,7 +58,7 @@ from std_srvs.srv import Trigger
 from .input_checks import InputBounds, validate_reset, validate_torque, validate_wrench
 from .description import urdf, wheel_joints
 from .diagnostics import RateWindow
-from .messages import StateMessages, clock_bytes
+from .messages import StateMessages, clock_bytes, read_torque_command
 from .physics_loop import LoopEvent, PhysicsLoop
 from .simulation import NS_PER_S, Simulation
 from .simulator_parameters import SIMULATOR_PARAMETERS, rate_conflict
@@ -131,7 +130,7 @@ class SimulatorNode(Node):
         # executor delivers them, so that the physics thread can sleep until the awaited one.
         self._command_sub = self.create_subscription(
             WheelTorqueCommand, WHEEL_TORQUE_CMD_TOPIC, self._on_torque_command, 10,
-            callback_group=None if lockstep else NeverExecuted())
+            callback_group=None if lockstep else NeverExecuted(), raw=True)
         self.create_subscription(WrenchStamped, DISTURBANCE_TOPIC, self._on_disturbance, 10)
         self.create_service(ResetState, 'reset', self._on_reset)
         self.create_service(Trigger, 'pause', self._on_pause)
@@ -198,13 +197,14 @@ class SimulatorNode(Node):
 
     # --- inputs (the executor; commands when running free: the physics thread) -----------------
 
-    def _on_torque_command(self, msg: WheelTorqueCommand) -> None:
+    def _on_torque_command(self, data: bytes) -> None:
         try:
-            torque = validate_torque(msg.torque)
-        except InputError as error:
+            stamp, values = read_torque_command(data)
+            torque = validate_torque(values)
+        except ValueError as error:  # CdrError, InputError
             self.get_logger().warning(f'dropped wheel_torque_cmd: {error}', throttle_duration_sec=_THROTTLE_S)
             return
-        if self._loop.command(torque, time_to_ns(msg.header.stamp)):
+        if self._loop.command(torque, stamp):
             self.get_logger().warning(
                 f'wheel torque {torque} clipped to +-max_wheel_torque = {self._sim.torque_limit} N m',
                 throttle_duration_sec=_THROTTLE_S)

@@ -19,13 +19,15 @@ BOUNDS = InputBounds(max_disturbance_force=100.0, max_disturbance_torque=10.0, m
     [math.nan, 0.0, 0.0], [0.0, math.inf, 0.0], [0.0, 0.0, -math.inf], ['a', 0.0, 0.0],
 ], ids=['empty', 'short', 'long', 'nested', 'nan', 'inf', '-inf', 'text'])
 def test_bad_torque_arrays_are_refused_naming_the_field(values) -> None:
-    with pytest.raises(InputError, match='torque'):
-        validate_torque(values)
+    for given in (values, tuple(values)):  # a tuple is what the CDR reader gives (the path without numpy)
+        with pytest.raises(InputError, match='torque'):
+            validate_torque(given)
 
 
 def test_good_torque_comes_back_as_floats() -> None:
-    torque = validate_torque((1, -0.5, 2.0e-3))
-    assert torque == [1.0, -0.5, 2.0e-3] and all(type(v) is float for v in torque)
+    for given in ((1, -0.5, 2.0e-3), (1.0, -0.5, 2.0e-3)):
+        torque = validate_torque(given)
+        assert torque == [1.0, -0.5, 2.0e-3] and all(type(v) is float for v in torque)
 
 
 def test_wrench_keeps_the_planar_part_and_refuses_any_non_finite_component() -> None:

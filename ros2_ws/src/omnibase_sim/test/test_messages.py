@@ -14,13 +14,15 @@ pytest.importorskip('rclpy')
 
 from nav_msgs.msg import Odometry  # noqa: E402
 from omnibase_model import BaseParameters  # noqa: E402
-from omnibase_msgs.msg import EnergyState, RollingForces  # noqa: E402
+from omnibase_msgs.msg import EnergyState, RollingForces, WheelTorqueCommand  # noqa: E402
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from omnibase_ros.contract import WHEEL_JOINTS  # noqa: E402
-from omnibase_sim.messages import StateMessages, clock_bytes  # noqa: E402
+from omnibase_ros.cdr import CdrError  # noqa: E402
+from omnibase_ros.conversions import time_from_ns  # noqa: E402
+from omnibase_sim.messages import StateMessages, clock_bytes, read_torque_command  # noqa: E402
 from omnibase_sim.simulation import Simulation  # noqa: E402
 
 POSE_COVARIANCE = [1e-3, 2e-3, 1e6, 1e6, 1e6, 3e-3]
@@ -118,3 +120,14 @@ def test_transform_payload_equals_rosbags_serialisation() -> None:
         messages = StateMessages('robot/', [0.0] * 6, [0.0] * 6)
         assert messages.serialize(snap).transform == bytes(expected)
         assert messages.serialize(snap, transform=False).transform is None
+
+
+@pytest.mark.parametrize('frame', ['base_link', 'r1/base_link', ''])
+def test_torque_command_reader_reads_what_rclpy_wrote(frame) -> None:
+    msg = WheelTorqueCommand(torque=[0.5, -1e-9, 3.0])
+    msg.header.stamp, msg.header.frame_id = time_from_ns(6_005_000_000), frame
+    whole = serialize_message(msg)
+    assert read_torque_command(whole) == (6_005_000_000, (0.5, -1e-9, 3.0))
+    for end in range(len(whole)):  # every truncation is refused
+        with pytest.raises(CdrError):
+            read_torque_command(whole[:end])
