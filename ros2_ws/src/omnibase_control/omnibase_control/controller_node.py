@@ -111,6 +111,7 @@ class ControllerNode(Node):
                                                    raw=True)
         self._cmd_topic = self.resolve_topic_name(CMD_VEL_TOPIC)
         self._cmd_sub = None
+        self._read_cmd_vel = read_twist_stamped  # of the type subscribed to
         self._cmd_type: str | None = None
 
         self._phi: float | None = None  # yaw from odom (rad)
@@ -170,8 +171,8 @@ class ControllerNode(Node):
     def _subscribe_cmd_vel(self, type_name: str) -> None:
         if self._cmd_sub is not None:
             self.destroy_subscription(self._cmd_sub)
-        callback = self._on_twist_stamped if type_name == TWIST_STAMPED else self._on_twist
-        self._cmd_sub = self.create_subscription(_TYPES[type_name], self._cmd_topic, callback, 10, raw=True)
+        self._read_cmd_vel = read_twist_stamped if type_name == TWIST_STAMPED else read_twist
+        self._cmd_sub = self.create_subscription(_TYPES[type_name], self._cmd_topic, self._on_cmd_vel, 10, raw=True)
         self._cmd_type = type_name
 
     def _poll_graph(self) -> None:
@@ -215,21 +216,16 @@ class ControllerNode(Node):
                        f"taken as command_frame {self._values['command_frame']}")
         return self._values['command_frame']
 
-    def _on_twist(self, data: bytes) -> None:
+    def _on_cmd_vel(self, data: bytes) -> None:
         try:
-            velocity = read_twist(data)
-        except ValueError as error:
-            self._warn('cmd_vel bytes', f'cmd_vel ignored: {error}')
-            return
-        self._submit(VelocityCommand(self._now_ns(), self._values['command_frame'], velocity))
-
-    def _on_twist_stamped(self, data: bytes) -> None:
-        try:
-            msg = read_twist_stamped(data)
+            msg = self._read_cmd_vel(data)
         except ValueError as error:
             self._warn('cmd_vel bytes', f'cmd_vel ignored: {error}')
             return
         stamp = msg.stamp_ns
+        if stamp is None:  # a Twist: valid from its arrival, in command_frame
+            self._submit(VelocityCommand(self._now_ns(), self._values['command_frame'], msg.velocity))
+            return
         if not self._lockstep:
             now = self._now_ns()
             if stamp == 0:

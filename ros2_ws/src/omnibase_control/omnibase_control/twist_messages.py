@@ -14,18 +14,20 @@ from typing import NamedTuple
 
 from omnibase_ros.cdr import ENCAPSULATION, CdrLayout, CdrReader
 
-__all__ = ['StampedTwist', 'TwistWriter', 'read_clock', 'read_twist', 'read_twist_stamped']
+__all__ = ['CommandTwist', 'TwistWriter', 'read_clock', 'read_twist', 'read_twist_stamped']
 
 _NS = 1_000_000_000
 _TWIST = struct.Struct('<6d')  # geometry_msgs/Twist: linear x y z, angular x y z
 _BARE_TWIST = CdrLayout().values('d', 6).build()
 
 
-class StampedTwist(NamedTuple):
-    """The fields of a geometry_msgs/TwistStamped the controller uses."""
+class CommandTwist(NamedTuple):
+    """The fields of a cmd_vel (geometry_msgs/TwistStamped or Twist) the controller uses."""
 
-    stamp_ns: int
+    stamp_ns: int | None
+    """header.stamp (ns); None for a Twist"""
     frame_id: str
+    """header.frame_id; empty for a Twist"""
     velocity: tuple[float, float, float]
     """(linear.x, linear.y, angular.z)"""
 
@@ -34,17 +36,17 @@ def _planar(twist: tuple[float, ...]) -> tuple[float, float, float]:
     return twist[0], twist[1], twist[5]
 
 
-def read_twist(data: bytes) -> tuple[float, float, float]:
-    """(linear.x, linear.y, angular.z) of geometry_msgs/Twist CDR bytes."""
-    return _planar(CdrReader(data).unpack(_TWIST, 'twist', 8))
+def read_twist(data: bytes) -> CommandTwist:
+    """The planar velocity of geometry_msgs/Twist CDR bytes (no stamp, no frame)."""
+    return CommandTwist(None, '', _planar(CdrReader(data).unpack(_TWIST, 'twist', 8)))
 
 
-def read_twist_stamped(data: bytes) -> StampedTwist:
+def read_twist_stamped(data: bytes) -> CommandTwist:
     """Stamp, frame id and planar velocity of geometry_msgs/TwistStamped CDR bytes."""
     reader = CdrReader(data)
     stamp = reader.stamp_ns()
     frame_id = reader.string('header.frame_id')
-    return StampedTwist(stamp, frame_id, _planar(reader.unpack(_TWIST, 'twist', 8)))
+    return CommandTwist(stamp, frame_id, _planar(reader.unpack(_TWIST, 'twist', 8)))
 
 
 def read_clock(data: bytes) -> int:

@@ -31,7 +31,7 @@ def test_twist_stamped_reader_reads_what_rclpy_wrote(frame) -> None:
 
 
 def test_twist_reader_takes_x_y_and_yaw() -> None:
-    assert read_twist(serialize_message(twist(*VELOCITY))) == VELOCITY
+    assert read_twist(serialize_message(twist(*VELOCITY))) == (None, '', VELOCITY)
 
 
 @pytest.mark.parametrize('frame', ['odom', 'r1/base_link', ''])
