@@ -37,6 +37,8 @@ def test_lockstep_commands_one_period_ahead_of_the_control_period_ticks(test_nod
         assert spin_until(test_node, lambda: 'lockstep: /clock publisher found' in player.output(), 20.0)
         assert spin_until(test_node, lambda: len(received) >= 1, 5.0)  # the command of start_time, announced
         announced = received.messages[0]
+        clock.publish(b'\x00\x01\x00\x00\x05\x00')  # a truncated Clock: refused with a warning, nothing sent
+        assert spin_until(test_node, lambda: '/clock ignored: clock: the message ends' in player.output(), 5.0)
         for step in range(1, 31):  # physics ticks of 1 ms: 0.001 ... 0.030 s, the end
             clock.publish(Clock(clock=time_from_ns(step * 1_000_000)))
             if step % 5 == 0 and step < 30:  # a control-period tick t: the command of t + 5 ms, before any later tick
