@@ -70,6 +70,7 @@ _WATCHDOG_POLLS = 4  # free running: joint-state watchdog checks per joint_state
 _TYPES = {TWIST: Twist, TWIST_STAMPED: TwistStamped}
 _FIXED_TYPES = {'twist': TWIST, 'twist_stamped': TWIST_STAMPED}
 _ZERO = (0.0, 0.0, 0.0)
+_SHUTDOWN_GRACE = 0.2  # s, wall: the last zero torque's readers get to take it
 _STATE_DEPTH = 100  # joint_states and odom history: bunched states are each taken; a longer backlog is lost
 
 
@@ -328,9 +329,15 @@ class ControllerNode(Node):
         self._timing.lockstep_timeout = v['lockstep_timeout']
 
     def on_shutdown(self) -> None:
-        """Last action before the node is destroyed: one zero-torque command."""
+        """Last action before the node is destroyed: one zero-torque command, then a short grace.
+
+        A reader takes a sample from the writer's memory: one destroyed before the reader got to it
+        loses it (a third of the stops under two CPU burners without the grace). Fast DDS readers
+        acknowledge only on the writer's periodic heartbeat (3 s), so the wait for acknowledgements
+        mostly runs its full ``_SHUTDOWN_GRACE``.
+        """
         self._stop_output()
-        delivered = self._torque_pub.wait_for_all_acked(Duration(seconds=1.0))
+        delivered = self._torque_pub.wait_for_all_acked(Duration(seconds=_SHUTDOWN_GRACE))
         self.get_logger().info('shutting down: zero torque sent' + ('' if delivered else ' (not acknowledged)'))
 
 
