@@ -206,8 +206,8 @@ def wait_for_output(process, text: str, timeout: float = 20.0) -> bool:
 
 @pytest.fixture
 def lockstep_plant(test_node, params):
-    """A LockstepPlant factory bound to the test node."""
-    return lambda state=None, rate=200: LockstepPlant(test_node, params, state, rate)
+    """A LockstepPlant factory on the test node (or on ``node``, for a namespaced controller)."""
+    return lambda state=None, rate=200, node=None: LockstepPlant(node or test_node, params, state, rate)
 
 
 @pytest.fixture
@@ -217,12 +217,12 @@ def output_waiter():
 
 @pytest.fixture
 def controller():
-    """Start the installed controller with parameters; every one started is stopped after the test."""
+    """Start the installed controller with parameters (in ``namespace``); every one started is stopped after the test."""
     from ros_harness import NodeProcess
     started = []
 
-    def start(**params) -> NodeProcess:
-        process = NodeProcess('omnibase_control', 'controller', params=params)
+    def start(namespace: str | None = None, **params) -> NodeProcess:
+        process = NodeProcess('omnibase_control', 'controller', params=params, namespace=namespace)
         started.append(process)
         return process
 

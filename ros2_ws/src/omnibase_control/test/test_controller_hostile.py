@@ -5,6 +5,8 @@ field, keeps running, and the loop still tracks afterwards.
 from __future__ import annotations
 
 import struct
+import time
+from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -19,11 +21,14 @@ from rclpy.serialization import serialize_message  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
+from omnibase_control.controller_node import _THROTTLE  # noqa: E402
 from omnibase_ros.conversions import time_from_ns  # noqa: E402
 from ros_harness import Collector, spin_until  # noqa: E402
 
 pytestmark = pytest.mark.slow
 WHEELS = ['wheel_1_joint', 'wheel_2_joint', 'wheel_3_joint']
+ROGUE_TEST_TWIST = (0.3, -0.1, 0.5)  # m/s, m/s, rad/s: the command the loops track
+ROGUE_CONTROLLERS = 4  # 10 rogue joint states: 3 rounds, 2 throttle periods (one controller: 12 periods, 26 s)
 
 
 def twist(vx: float, vy: float, wz: float) -> Twist:
@@ -45,11 +50,10 @@ def _rogue_joint_states() -> list[tuple[bytes, str]]:
         (state(WHEELS + ['wheel_2_joint'], [0.0] * 4), 'more than once'),
         (state(WHEELS, [0.0, 0.0]), '2 velocities for 3 joints'),
         (good[:-9], 'ends after'),
-        (good[:30], 'ends after'),
+        (good[:30], 'do not fit'),  # the name sequence cut inside its first string
         (b'\x00\x01\x00\x00' + struct.pack('<iII', 7, 0, 0xFFFFFFF0), 'do not fit'),
         (b'garbage!' * 5, 'not little-endian plain CDR'),
-        (b'', 'not little-endian plain CDR'),
-    ]
+    ]  # no empty payload: DDS never delivers it (and the publisher's stream stops behind it); a unit test reads it
 
 
 def _rogue_odometry() -> list[tuple[bytes, str]]:
@@ -64,30 +68,86 @@ def _rogue_odometry() -> list[tuple[bytes, str]]:
             (odom(0.0, 0.0, 0.0, 1.0)[:100], 'ends after')]
 
 
+class RogueTarget(NamedTuple):
+    """One lockstep controller in its own namespace, its plant and the rogue publishers beside it."""
+    process: object  # NodeProcess
+    plant: object  # LockstepPlant
+    command: object  # Publisher of Twist
+    joint_states: object  # Publisher of JointState (raw bytes)
+    odom: object  # Publisher of Odometry (raw bytes)
+
+    def drive(self, periods: int) -> None:
+        """Advance the plant ``periods`` lockstep periods, the command published on each /clock."""
+        self.plant.advance(periods, on_clock=lambda t: self.command.publish(twist(*ROGUE_TEST_TWIST)))
+
+
+@pytest.fixture
+def namespaced_nodes(rclpy_context):
+    """``make(namespace)``: a test-process node in ``namespace``, destroyed after the test."""
+    made = []
+
+    def make(namespace: str):
+        made.append(rclpy_context.create_node('rogue_test', namespace=namespace))
+        return made[-1]
+    yield make
+    for node in made:
+        node.destroy_node()
+
+
+def _start_rogue_targets(count: int, controller, lockstep_plant, namespaced_nodes) -> list[RogueTarget]:
+    processes = [controller(namespace=f'/rogue_{i}', lockstep=True, cmd_vel_type='twist', lockstep_timeout=0.2)
+                 for i in range(count)]  # all started before the first is waited for
+    targets = []
+    for i, process in enumerate(processes):
+        node = namespaced_nodes(f'/rogue_{i}')
+        target = RogueTarget(process, lockstep_plant(node=node), node.create_publisher(Twist, 'cmd_vel', 10),
+                             node.create_publisher(JointState, 'joint_states', 10),
+                             node.create_publisher(Odometry, 'odom', 10))
+        target.plant.wait_for_controller()
+        assert spin_until(node, lambda: all(p.get_subscription_count() > 0
+                                            for p in (target.command, target.joint_states, target.odom)))
+        targets.append(target)
+    return targets
+
+
+def _rogue_rounds(targets: list[RogueTarget]) -> list[list[tuple]]:
+    """Every rogue message once, as rounds of (target, publisher, bytes, words of the warning) with
+    at most one joint state and one odom per target and round (one throttled warning key each)."""
+    joint_cases, odom_cases = _rogue_joint_states(), _rogue_odometry()
+    assert len(odom_cases) <= len(targets)
+    rounds = [[(target, target.joint_states, *case) for target, case in zip(targets, joint_cases[start:])]
+              for start in range(0, len(joint_cases), len(targets))]
+    rounds[0] += [(target, target.odom, *case) for target, case in zip(targets, odom_cases)]
+    return rounds
+
+
 def test_rogue_joint_states_and_odom_are_refused_and_the_loop_still_tracks(
-        test_node, controller, lockstep_plant, output_waiter, params) -> None:
-    process = controller(lockstep=True, cmd_vel_type='twist', lockstep_timeout=0.2)
-    publisher = test_node.create_publisher(Twist, 'cmd_vel', 10)
-    rogue_joints = test_node.create_publisher(JointState, 'joint_states', 10)
-    rogue_odom = test_node.create_publisher(Odometry, 'odom', 10)
-    plant = lockstep_plant()
-    plant.wait_for_controller()
-    assert spin_until(test_node, lambda: publisher.get_subscription_count() > 0
-                      and rogue_joints.get_subscription_count() > 0 and rogue_odom.get_subscription_count() > 0)
-    command = lambda t: publisher.publish(twist(0.3, -0.1, 0.5))  # noqa: E731
-    plant.advance(100, on_clock=command)
-    cases = [(rogue_joints, data, words) for data, words in _rogue_joint_states()]
-    cases += [(rogue_odom, data, words) for data, words in _rogue_odometry()]
-    for pub, data, words in cases:
-        pub.publish(data)
-        assert output_waiter(process, words, 10.0), (words, process.output())
-        plant.advance(10, on_clock=command)  # throttled warnings: one period each ...
-        plant.advance(1, on_clock=lambda t: spin_until(test_node, lambda: False, 2.1) or command(t))  # ... past it
-    plant.advance(300, on_clock=command)
-    assert process.running()
-    assert 'Traceback' not in process.output()
-    assert_allclose(plant.twist(), [0.3, -0.1, 0.5], atol=0.005)
-    assert all(np.all(np.isfinite(s.torque)) for s in plant.controller_states)
+        controller, lockstep_plant, namespaced_nodes) -> None:
+    """Each rogue message gives its own warning. The warnings of one key are throttled (one per
+    ``_THROTTLE`` s), so the messages are spread over ROGUE_CONTROLLERS controllers in rounds, the
+    loops running on while a throttle period passes."""
+    targets = _start_rogue_targets(ROGUE_CONTROLLERS, controller, lockstep_plant, namespaced_nodes)
+    for target in targets:
+        target.drive(100)
+    throttle_over = 0.0
+    for round_ in _rogue_rounds(targets):
+        while time.monotonic() < throttle_over:
+            for target in targets:
+                target.drive(1)
+        for target, publisher, data, words in round_:
+            before = target.process.output().count(words)
+            publisher.publish(data)
+            assert spin_until(target.plant.node, lambda: target.process.output().count(words) > before, 10.0), (
+                words, target.process.output())
+        throttle_over = time.monotonic() + _THROTTLE + 0.1  # after the last warning of the round was seen
+        for target in targets:
+            target.drive(10)
+    for target in targets:
+        target.drive(300)
+        assert target.process.running()
+        assert 'Traceback' not in target.process.output()
+        assert_allclose(target.plant.twist(), ROGUE_TEST_TWIST, atol=0.005)
+        assert all(np.all(np.isfinite(s.torque)) for s in target.plant.controller_states)
 
 
 class FreePlant:
