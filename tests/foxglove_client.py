@@ -37,8 +37,10 @@ class FoxgloveClient:
     """A minimal client of the Foxglove WebSocket protocol."""
 
     def __init__(self, port: int) -> None:
+        # max_queue None: with a bounded queue the reading thread stops at unread data, so close()
+        # never saw the server's close frame behind the stream and waited out close_timeout (10 s)
         self.ws = websockets_client.connect(f'ws://127.0.0.1:{port}', subprotocols=SUBPROTOCOLS, proxy=None,
-                                            open_timeout=10)
+                                            open_timeout=10, max_queue=None)
         self.channels: dict[str, dict] = {}
         self.received: dict[int, list[tuple[int, bytes]]] = {}
         self.texts: list[dict] = []
