@@ -3,8 +3,8 @@
 - the controller killed mid-run: the simulator falls back to zero torque and keeps publishing;
 - the controller stopped (SIGSTOP) for 1.5 s and continued: it resumes without a torque spike
   (the base kept its velocity under the simulator's zero torque, so the tracking error is small);
-- the cmd_vel publisher (a teleop) killed: the controller brakes within cmd_vel_timeout plus one
-  period of the last command's stamp (judged on the stamps of controller_state).
+- the cmd_vel publisher (a teleop) frozen, then killed: the controller brakes within cmd_vel_timeout
+  plus one period of the last command's stamp (judged on the stamps of controller_state).
 """
 from __future__ import annotations
 
@@ -90,8 +90,9 @@ def test_controller_killed_the_simulator_falls_back_to_zero_torque(test_node, st
     test_node.create_subscription(JointState, 'joint_states', joints, 1000)
     drive(test_node)
     wait_for_loop(test_node, torques)
-    spin_until(test_node, lambda: False, 1.0)
-    assert any(abs(t) > 1e-3 for msg in joints.messages[-50:] for t in msg.effort), 'no torque was applied'
+    # applied torque in the newest states (a loaded controller may take a while to match cmd_vel)
+    assert spin_until(test_node, lambda: any(abs(t) > 1e-3 for msg in joints.messages[-50:] for t in msg.effort),
+                      10.0), 'no torque was applied'
     os.killpg(control.process.pid, signal.SIGKILL)
     control.wait(10)
     assert spin_until(test_node, lambda: 'zero torque' in sim.output(), 10.0), sim.output()
@@ -134,6 +135,11 @@ def test_teleop_killed_the_controller_brakes_within_the_timeout(test_node, start
         wait_for_loop(test_node, torques)
         assert spin_until(test_node, lambda: any(abs(m.command.linear.x - VX) < 1e-9 for m in states.messages), 10.0)
         spin_until(test_node, lambda: False, 1.0)
+        # frozen before it is killed: a reader takes a sample out of its writer's shared memory, so a
+        # writer killed at once can take its last commands with it (the controller braked 0.15 s early)
+        os.killpg(teleop.pid, signal.SIGSTOP)
+        frozen = stamp_of(states.messages[-1])
+        assert spin_until(test_node, lambda: stamp_of(states.messages[-1]) > frozen + CMD_VEL_TIMEOUT + 0.1, 10.0)
     finally:
         os.killpg(teleop.pid, signal.SIGKILL)
         printed = teleop.communicate(timeout=10)[0].split()
