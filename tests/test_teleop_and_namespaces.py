@@ -22,7 +22,7 @@ nav_msgs = pytest.importorskip('nav_msgs.msg')
 
 TELEOP_SPEED = 0.5  # m/s, teleop_twist_keyboard's default `speed`
 KEY_REPEAT_PERIOD = 0.05  # s, a held key
-DRIVE_SECONDS = 4.0
+DRIVE_SECONDS = 2.5  # s of sim time: the 0.25 s ramp (2 m/s^2), settling, then the last second measured
 TOLERANCE = 0.1  # m/s on the mean of the last second: real-time pacing on a shared machine jitters
 
 
@@ -46,6 +46,20 @@ def drive(node, publishers, commands, odoms, seconds: float) -> None:
         for publisher, (stamped, command) in zip(publishers, commands):
             publisher.publish(teleop_message(stamped, node, *command))
         spin_until(node, lambda: False, KEY_REPEAT_PERIOD)
+
+
+def sim_seconds(odom: Collector) -> float:
+    """Stamp of the newest odometry (s of sim time; 0 before the first)."""
+    return odom.messages[-1].header.stamp.sec + odom.messages[-1].header.stamp.nanosec * 1e-9 if len(odom) else 0.0
+
+
+def drive_for_sim_time(node, publishers, commands, odoms, seconds: float, timeout: float = 60.0) -> None:
+    """Hold the keys until every base's odometry is ``seconds`` of sim time further on."""
+    ends = [sim_seconds(odom) + seconds for odom in odoms]
+    deadline = time.monotonic() + timeout
+    while not all(sim_seconds(odom) >= end for odom, end in zip(odoms, ends)):
+        assert time.monotonic() < deadline, f'sim time stayed at {[sim_seconds(o) for o in odoms]} s'
+        drive(node, publishers, commands, odoms, 0.2)
 
 
 def settled_twist(odom: Collector, seconds: float = 1.0) -> np.ndarray:
@@ -79,7 +93,7 @@ def test_teleop_twist_keyboard_messages_drive_the_base(test_node, stamped: bool)
     with simulator, controller:
         assert spin_until(test_node, lambda: len(odom) > 0 and test_node.count_subscribers('cmd_vel') >= 1, 30.0)
         # Shift+J: strafe left at the default speed (holonomic binding (0, 1, 0, 0) x speed).
-        drive(test_node, [publisher], [(stamped, (0.0, TELEOP_SPEED, 0.0))], [odom], DRIVE_SECONDS)
+        drive_for_sim_time(test_node, [publisher], [(stamped, (0.0, TELEOP_SPEED, 0.0))], [odom], DRIVE_SECONDS)
         vx, vy, wz = settled_twist(odom)
         assert abs(vy - TELEOP_SPEED) < TOLERANCE and abs(vx) < TOLERANCE and abs(wz) < 2 * TOLERANCE
         kind = 'TwistStamped' if stamped else 'Twist'
@@ -103,11 +117,8 @@ def test_two_namespaced_bases_run_side_by_side_without_crosstalk(test_node) -> N
         drive(test_node, publishers, [(False, c) for c in commands.values()], list(odoms.values()), 0.5)
         for client in resumes:
             assert call_until_answered(test_node, lambda: client.call_async(Trigger.Request())) is not None
-        sim_seconds = lambda o: o.messages[-1].header.stamp.sec if len(o) else 0  # noqa: E731
-        deadline = time.monotonic() + 60.0
-        while not all(sim_seconds(o) >= DRIVE_SECONDS for o in odoms.values()):
-            assert time.monotonic() < deadline, '\n'.join(process.output()[-1000:] for process in bases)
-            drive(test_node, publishers, [(False, c) for c in commands.values()], list(odoms.values()), 0.2)
+        drive_for_sim_time(test_node, publishers, [(False, c) for c in commands.values()], list(odoms.values()),
+                           DRIVE_SECONDS)
         for namespace, command in commands.items():
             np.testing.assert_allclose(settled_twist(odoms[namespace]), command, atol=2 * TOLERANCE)
             last = odoms[namespace].messages[-1]
