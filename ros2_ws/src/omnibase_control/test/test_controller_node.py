@@ -161,15 +161,16 @@ def test_runtime_gain_change_is_validated_and_bumpless(test_node, controller, lo
 def test_shutdown_sends_one_zero_torque(test_node, controller, lockstep_plant) -> None:
     process = controller(lockstep=True, cmd_vel_type='twist')
     publisher = test_node.create_publisher(Twist, 'cmd_vel', 10)
+    received = Collector()  # subscribed before the run: matched on both sides once the run's torques arrive
+    test_node.create_subscription(WheelTorqueCommand, 'wheel_torque_cmd', received, 100)
     plant = lockstep_plant()
     plant.wait_for_controller()
     plant.advance(40, on_clock=lambda t: publisher.publish(twist(0.3, 0.0, 0.0)))
-    received = Collector()
-    test_node.create_subscription(WheelTorqueCommand, 'wheel_torque_cmd', received, 10)
-    assert spin_until(test_node, lambda: test_node.count_publishers('wheel_torque_cmd') > 0)
+    assert spin_until(test_node, lambda: len(received) >= 40, 5.0)
+    before = len(received)
     assert process.stop(signal.SIGINT) == 0
-    assert spin_until(test_node, lambda: len(received) >= 1, 5.0)
-    assert list(received.messages[-1].torque) == [0.0, 0.0, 0.0] and len(received) == 1
+    assert spin_until(test_node, lambda: len(received) > before, 5.0)
+    assert list(received.messages[-1].torque) == [0.0, 0.0, 0.0] and len(received) == before + 1
     assert 'zero torque sent' in process.log_path.read_text()
 
 
