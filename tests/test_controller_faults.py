@@ -27,6 +27,7 @@ RATE = 200  # Hz: the simulator's state rate and the controller's expected rate
 PERIOD = 1.0 / RATE
 CMD_VEL_TIMEOUT = 0.5
 VX = 0.3
+SETTLED_RATE_ERROR = 0.05  # rad/s per wheel: accelerated to VX and settled (wheel rates 3.75, -7.5, 3.75 rad/s)
 
 TELEOP = """
 import sys, rclpy
@@ -83,6 +84,13 @@ def wait_for_loop(node, torques: Collector) -> None:
         'the controller did not answer the simulator'
 
 
+def settled(states: Collector, periods: int = 40) -> bool:
+    """The last ``periods`` controller states track VX, each wheel within SETTLED_RATE_ERROR."""
+    tail = states.messages[-periods:]
+    return len(tail) == periods and all(abs(m.command.linear.x - VX) < 1e-9 and
+                                        max(abs(e) for e in m.error) < SETTLED_RATE_ERROR for m in tail)
+
+
 def test_controller_killed_the_simulator_falls_back_to_zero_torque(test_node, start_base) -> None:
     sim, control = start_base(wheel_friction=0.004)  # friction: a steady torque holds VX
     torques, joints = Collector(), Collector()
@@ -109,8 +117,7 @@ def test_controller_stopped_and_continued_resumes_without_a_spike(test_node, sta
     test_node.create_subscription(ControllerState, 'controller_state', states, 1000)
     drive(test_node)
     wait_for_loop(test_node, torques)
-    spin_until(test_node, lambda: False, 2.0)  # accelerated to VX and settled
-    assert abs(states.messages[-1].command.linear.x - VX) < 1e-9
+    assert spin_until(test_node, lambda: settled(states), 10.0), 'the base did not settle at VX'
     before = len(torques)
     os.killpg(control.process.pid, signal.SIGSTOP)
     spin_until(test_node, lambda: False, 1.5)
