@@ -19,7 +19,6 @@ from __future__ import annotations
 import itertools
 import os
 import struct
-import time
 from pathlib import Path
 
 import numpy as np
@@ -34,8 +33,6 @@ BAGS = sorted(path.parent for path in DATA.glob('*/metadata.yaml'))
 POSITION_TOLERANCE = 1e-9  # m, rad, m/s: the offline model against the recording
 TORQUE_TOLERANCE = 1e-12  # N m: the offline PID law against the recording
 ENERGY_TOLERANCE = 1e-9  # J: passivity of the midpoint integrator, (H - H0) - (supplied - dissipated)
-ATTEMPTS = 3  # live runs, when one differs from the first control period on (a startup race)
-SETTLE_S = 1.0  # s for the simulator and the controller to match each other's endpoints before t = 0
 _names = itertools.count()
 
 
@@ -154,12 +151,27 @@ def _wait_graph(node, timeout: float = 60.0, **expected: tuple[str, ...]) -> boo
     return spin_until(node, ready, timeout)
 
 
+def _matched_on_both_sides(node, simulator: NodeProcess, controller: NodeProcess) -> bool:
+    """Until the simulator has matched its peers (the replay's /clock, the controller's state and odom
+    subscriptions and this test's, the controller's torque command) and the controller its (the
+    simulator's odom, the replay's stamped cmd_vel), as their lockstep log lines say: the first state
+    then reaches every reader and the controller's first answer waits for its odom and command."""
+    from omnibase_control.controller_node import ODOM_MATCHED
+    from omnibase_sim.simulator_node import latest_matches
+
+    def matched() -> bool:
+        counts = latest_matches(simulator.output())
+        return (counts is not None and all(have >= need for have, need in zip(counts, (1, 1, 2, 1)))
+                and ODOM_MATCHED.format(1) in controller.output()
+                and 'lockstep: 1 stamped cmd_vel publisher(s)' in controller.output())
+    return spin_until(node, matched, 60.0)
+
+
 def _resume(node, namespace: str) -> None:
     from std_srvs.srv import Trigger
     client = node.create_client(Trigger, f'{namespace}/resume')
     try:
         assert client.wait_for_service(timeout_sec=60.0), 'no resume service'
-        time.sleep(SETTLE_S)
         response = call_until_answered(node, lambda: client.call_async(Trigger.Request()))
         assert response is not None and response.success, 'the simulator did not resume'
     finally:
@@ -209,15 +221,13 @@ def _live_run(test_node, bag: Path, namespace: str, end: int) -> _LiveRun:
     try:
         simulator = NodeProcess('omnibase_sim', 'simulator', namespace=namespace, params_file=params_file)
         processes.append(simulator)
-        assert _wait_graph(test_node, replay=('/clock',)), replay.output()
-        assert spin_until(test_node, lambda: test_node.count_publishers(f'{namespace}/odom') > 0
-                          and test_node.count_publishers(f'{namespace}/cmd_vel') > 0, 60.0)
         controller = NodeProcess('omnibase_control', 'controller', namespace=namespace, params_file=params_file)
         processes.append(controller)
-        # the simulator was recorded started paused (its run parameters say so): resume it once the
-        # controller listens, so that its first state reaches the controller
-        assert _wait_graph(test_node, controller=(f'{namespace}/joint_states', f'{namespace}/odom',
-                                                  f'{namespace}/cmd_vel')), controller.output()
+        # the simulator was recorded started paused (its run parameters say so): resume it once every
+        # peer is matched on both sides, so that its first state reaches the controller
+        assert _wait_graph(test_node, replay=('/clock',), controller=(
+            f'{namespace}/joint_states', f'{namespace}/odom', f'{namespace}/cmd_vel')), replay.output() + controller.output()
+        assert _matched_on_both_sides(test_node, simulator, controller), simulator.output() + controller.output()
         _resume(test_node, namespace)
         finished = spin_until(test_node, lambda: max(run.odometry, default=-1) >= end, 120.0)
         run.logs = simulator.output() + controller.output() + replay.output()
@@ -248,16 +258,7 @@ def test_live_lockstep_replay_reproduces_the_odometry_bit_for_bit(test_node, bag
     expected = {stamp: data for stamp, data in recorded.items() if stamp <= end}
     assert sorted(expected) == list(range(0, end + 1, period))
     assert any(run.get('controller_state')['command'][0]), 'the recording starts with a zero command: regenerate it'
-    for attempt in range(1, ATTEMPTS + 1):
-        live = _live_run(test_node, bag, f'/ci_replay{os.getpid()}_{next(_names)}', end)
-        differing = [stamp for stamp, data in expected.items() if live.odometry.get(stamp) != data]
-        # A run that differs from its first control period on had a startup discovery race between
-        # the simulator and the controller: the simulator starts the loop once it sees the
-        # controller's joint_states subscription, and the controller's first answer may come before
-        # its odom (or the command) got through. Such a run is repeated; a replay error differs in
-        # every attempt.
-        if not differing or differing[0] > period:
-            break
+    live = _live_run(test_node, bag, f'/ci_replay{os.getpid()}_{next(_names)}', end)
+    differing = [stamp for stamp, data in expected.items() if live.odometry.get(stamp) != data]
     assert not differing, (f'{len(differing)} of {len(expected)} odometry messages differ, the first at '
-                           f'{differing[0] * 1e-9:.3f} s (attempt {attempt}, first command '
-                           f'{live.first_command})\n{live.logs[-3000:]}')
+                           f'{differing[0] * 1e-9:.3f} s (first command {live.first_command})\n{live.logs[-3000:]}')

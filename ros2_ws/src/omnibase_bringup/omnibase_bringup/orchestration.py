@@ -21,11 +21,14 @@ from ament_index_python.packages import get_package_share_directory
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
+from omnibase_control.controller_node import ODOM_MATCHED
 from omnibase_control.scenario import Scenario, load_scenario, resolve_scenario
+from omnibase_control.scenario_player import CLOCK_FOUND
 from omnibase_ros.contract import (CLOCK_TOPIC, CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, ENERGY_TOPIC,
                                    JOINT_STATES_TOPIC, ODOM_TOPIC, ROLLING_FORCES_TOPIC, WHEEL_TORQUE_CMD_TOPIC)
 from omnibase_ros.processes import NodeProcess
 from omnibase_ros.spinning import call_until_answered, spin_until
+from omnibase_sim.simulator_node import latest_matches
 
 SIMULATOR, CONTROLLER, PLAYER, RECORDER = 'simulator', 'controller', 'scenario_player', 'recorder'
 EXECUTABLES = {SIMULATOR: ('omnibase_sim', 'simulator'), CONTROLLER: ('omnibase_control', 'controller'),
@@ -47,8 +50,6 @@ guard conditions (the simulator's shutdown trigger), and with a timer in their p
 messages of the recorder's polled subscriptions (403 of 6001 /clock recorded) and changed the
 lockstep run."""
 
-CLOCK_FOUND = 'lockstep: /clock publisher found'
-"""The scenario player's log line once it has matched /clock: it misses no tick from then on."""
 SCENARIO_DONE = ' done at clock time '
 """Part of the scenario player's log line when its scenario has ended."""
 
@@ -131,7 +132,7 @@ class ClosedLoopRun:
         self._stack = ExitStack()
         self.processes: dict[str, NodeProcess] = {}
         self._resumed_at: float | None = None
-        self._player_lockstep = bool(parameters.get(PLAYER, {}).get('lockstep'))
+        self._lockstep = bool(parameters.get(SIMULATOR, {}).get('lockstep'))
 
     def __enter__(self) -> ClosedLoopRun:
         with self._stack:
@@ -153,7 +154,7 @@ class ClosedLoopRun:
     @property
     def player(self) -> NodeProcess:
         """The process of the scenario player (the suite, in one process)."""
-        return self.processes['suite' if self._one_process else PLAYER]
+        return self.processes[self._process_of(PLAYER)]
 
     def _failed(self) -> str | None:
         """A line naming a process that ended before the run did, with the end of its output."""
@@ -182,10 +183,31 @@ class ClosedLoopRun:
             present = {info.node_name for info in node.get_subscriptions_info_by_topic(topic)}
             if not {name for name in subscribers if name in self.names} <= present:
                 return False
-        return not self._player_lockstep or CLOCK_FOUND in self.player.output()
+        return not self._lockstep or self._matched_on_both_sides()
+
+    def _matched_on_both_sides(self) -> bool:
+        """Lockstep: the simulator, the controller and the player have matched their peers, as their log lines say.
+
+        The graph seen from here shows who subscribed; whether the simulator's writers matched those
+        readers, and the controller's and the player's readers their writers, only they can tell.
+        """
+        if PLAYER in self.names and CLOCK_FOUND not in self.player.output():
+            return False
+        controller = self.processes[self._process_of(CONTROLLER)] if CONTROLLER in self.names else None
+        if controller is not None and ODOM_MATCHED.format(1) not in controller.output():
+            return False
+        if SIMULATOR not in self.names:
+            return True
+        counts = latest_matches(self.processes[self._process_of(SIMULATOR)].output())
+        needed = [sum(name in self.names for name in SUBSCRIBERS['/' + topic.lstrip('/')])
+                  for topic in (CLOCK_TOPIC, JOINT_STATES_TOPIC, ODOM_TOPIC)] + [int(CONTROLLER in self.names)]
+        return counts is not None and all(have >= need for have, need in zip(counts, needed))
+
+    def _process_of(self, name: str) -> str:
+        return 'suite' if self._one_process else name
 
     def wait_until_connected(self, node: Node, timeout: float = STARTUP_TIMEOUT) -> None:
-        """Wait until every node is subscribed where :data:`SUBSCRIBERS` says (and a lockstep player has /clock)."""
+        """Wait until every node is subscribed where :data:`SUBSCRIBERS` says (in lockstep: and has matched its peers)."""
         self._wait(node, lambda: self._connected(node), timeout, 'the nodes to connect')
 
     def resume(self, node: Node) -> None:

@@ -62,7 +62,7 @@ from .twist_messages import read_twist, read_twist_stamped
 from .velocity_commands import VelocityCommand
 from .wheel_controller import CommandStatus, WheelController
 
-__all__ = ['ControllerNode', 'main']
+__all__ = ['ODOM_MATCHED', 'ControllerNode', 'main']
 
 _THROTTLE = 2.0  # s between repeats of one warning
 _GRAPH_POLL = 0.2  # s, wall: cmd_vel publisher types and counts
@@ -73,6 +73,8 @@ _FIXED_TYPES = {'twist': TWIST, 'twist_stamped': TWIST_STAMPED}
 _ZERO = (0.0, 0.0, 0.0)
 _SHUTDOWN_GRACE = 0.2  # s, wall: the last zero torque's readers get to take it
 _STATE_DEPTH = 100  # joint_states and odom history: bunched states are each taken; a longer backlog is lost
+ODOM_MATCHED = 'lockstep: {} odom publisher(s) matched'
+"""The controller's log line (lockstep) when its count of matched odom publishers changes."""
 
 
 class ControllerNode(Node):
@@ -120,6 +122,7 @@ class ControllerNode(Node):
         self._status = CommandStatus.NONE
         self._last_torque = self._torque_bytes.pack(0, _ZERO)
         self._gate_publishers = 0
+        self._odom_publishers = 0
 
         fixed_type = _FIXED_TYPES.get(v['cmd_vel_type'])
         if fixed_type is not None:
@@ -190,6 +193,11 @@ class ControllerNode(Node):
                            f'({", ".join(types)}); listening to {self._cmd_type} only')
         if self._lockstep:
             self._stamped_publishers()
+            count = self._odom_sub.get_publisher_count()
+            if count != self._odom_publishers:
+                self._odom_publishers = count
+                self.get_logger().info(ODOM_MATCHED.format(count)
+                                       + (': each joint state waits for its odom' if count else ''))
 
     def _stamped_publishers(self) -> int:
         """Publishers of the stamped cmd_vel this node listens to (0 unless subscribed as TwistStamped)."""

@@ -38,13 +38,15 @@ from omnibase_ros.qos import STREAM_DEPTH
 from .scenario import load_scenario, resolve_scenario
 from .twist_messages import TwistWriter, read_clock
 
-__all__ = ['PLAYER_PARAMETERS', 'ScenarioPlayer', 'main']
+__all__ = ['CLOCK_FOUND', 'PLAYER_PARAMETERS', 'ScenarioPlayer', 'main']
 
 _TICK_TOLERANCE_NS = 1000  # a /clock within 1 us of a control-period time is at that time
 _ZERO = (0.0, 0.0, 0.0)
 _WATCH_PERIOD = 0.05  # s, wall: new cmd_vel subscribers, the /clock publisher
 _THROTTLE = 2.0  # s between repeats of one warning
 _FINAL_ACK_WAIT = 0.25  # s, wall
+CLOCK_FOUND = 'lockstep: /clock publisher found'
+"""The log line once /clock is matched (lockstep): no tick is missed from then on."""
 
 PLAYER_PARAMETERS = (
     ParameterSpec('scenario', str, '', 'scenario file (.yaml) or shipped name: square, strafe_spin, circle',
@@ -114,7 +116,7 @@ class ScenarioPlayer(Node):
         """
         if not self._clock_found and self._clock_sub.get_publisher_count():
             self._clock_found = True
-            self.get_logger().info('lockstep: /clock publisher found')
+            self.get_logger().info(CLOCK_FOUND)
         subscribers = self._publisher.get_subscription_count()
         if subscribers > self._subscribers:
             if self._last_msg is not None:

@@ -26,6 +26,7 @@ thread goes on.
 """
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -68,7 +69,7 @@ try:  # stock installs have tf2_msgs; the PyPI wheels do not
 except ImportError:  # pragma: no cover - depends on the install
     TFMessage = None
 
-__all__ = ['MAX_STEPS_PER_CALL', 'SimulatorNode', 'main']
+__all__ = ['MATCHED_LINE', 'MAX_STEPS_PER_CALL', 'SimulatorNode', 'latest_matches', 'main']
 
 MAX_STEPS_PER_CALL = 100_000
 """Largest ``step`` request (about a second of work): the call runs in the executor, which answers
@@ -86,6 +87,18 @@ def _raw_send(publisher: Publisher) -> Callable[[bytes], None]:
 
 
 _THROTTLE_S = 2.0
+_MATCH_POLL_S = 0.1  # s, wall: lockstep, looks at the matched peers
+
+MATCHED_LINE = ('lockstep: matched {} /clock, {} joint_states and {} odom subscriber(s), '
+                '{} wheel_torque_cmd publisher(s)')
+"""The simulator's log line (lockstep) whenever these counts change."""
+_MATCHED = re.compile(re.escape(MATCHED_LINE).replace(r'\{\}', r'(\d+)'))
+
+
+def latest_matches(output: str) -> tuple[int, int, int, int] | None:
+    """The counts of the last :data:`MATCHED_LINE` in a simulator's ``output`` (None before the first)."""
+    lines = _MATCHED.findall(output)
+    return tuple(map(int, lines[-1])) if lines else None
 
 
 class SimulatorNode(Node):
@@ -139,6 +152,9 @@ class SimulatorNode(Node):
         self._rate_window = RateWindow()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p['diagnostics_period'], self._report_diagnostics, clock=steady)
+        self._matches: tuple[int, ...] = ()
+        if lockstep:
+            self.create_timer(_MATCH_POLL_S, self._report_matches, clock=steady)
 
         self._shut_down = shutdown_trigger(self)
         logger = self.get_logger()
@@ -188,6 +204,14 @@ class SimulatorNode(Node):
 
     def _peers_ready(self) -> bool:
         return bool(self._joint_pub.get_subscription_count() and self._command_sub.get_publisher_count())
+
+    def _report_matches(self) -> None:
+        """Lockstep: a log line whenever the matched peers change (an orchestrator resumes once they are all there)."""
+        matches = (self._clock_pub.get_subscription_count(), self._joint_pub.get_subscription_count(),
+                   self._odom_pub.get_subscription_count(), self._command_sub.get_publisher_count())
+        if matches != self._matches:
+            self._matches = matches
+            self.get_logger().info(MATCHED_LINE.format(*matches))
 
     def _on_physics_failure(self, trace: str) -> None:
         if self.context.ok():
