@@ -4,10 +4,10 @@ from __future__ import annotations
 import itertools
 import os
 import signal
-import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from ros_harness import Collector, NodeProcess, spin_until
@@ -67,16 +67,21 @@ def _replay(bag_dir: Path, remaps: dict[str, str] | None = None, **params: Any) 
     return NodeProcess('omnibase_bag', 'replay', args=[str(bag_dir)], params=params, remaps=remaps)
 
 
-class _Timed(Collector):
-    """Collector that notes the wall time of each message."""
+class _Published(Collector):
+    """Collector that notes when the replay published each message: its source timestamp (ns).
+
+    The publisher's middleware stamps the sample as it is written, so these are the replay's own
+    publish times, whatever DDS delivery did afterwards (a first message held back while the
+    endpoints matched, say).
+    """
 
     def __init__(self) -> None:
         super().__init__()
-        self.times: list[float] = []
+        self.published_ns: list[int] = []
 
-    def __call__(self, msg: Any) -> None:
+    def __call__(self, msg: Any, info: dict) -> None:
         super().__call__(msg)
-        self.times.append(time.monotonic())
+        self.published_ns.append(info['source_timestamp'])
 
 
 def _wait_exit(node: Any, process: NodeProcess, timeout: float = 60.0) -> tuple[int, str]:
@@ -89,7 +94,7 @@ def _wait_exit(node: Any, process: NodeProcess, timeout: float = 60.0) -> tuple[
 def test_plays_every_message_in_order_at_the_rate(test_node, bag) -> None:
     from sensor_msgs.msg import JointState
     bag_dir, namespace = bag
-    received = _Timed()
+    received = _Published()
     test_node.create_subscription(JointState, f'{namespace}/joint_states', received, 1000)
     rate = 2.0
     replay = _replay(bag_dir, topics=f'{namespace}/joint_states', rate=rate, wait_for_subscribers=True)
@@ -97,10 +102,10 @@ def test_plays_every_message_in_order_at_the_rate(test_node, bag) -> None:
     assert code == 0, output
     spin_until(test_node, lambda: len(received) == COUNT, 10.0)
     assert [m.position[0] for m in received.messages] == [float(k) for k in range(COUNT)]
-    # the replay never publishes early: the messages span at least the recorded span over the rate
-    # (less the delivery delay of the first one, within the margin)
-    span = (COUNT - 1) * PERIOD * 1e-9 / rate
-    assert received.times[-1] - received.times[0] >= span - 0.05
+    # at the rate: the replay's publish times are spaced by the recorded period over the rate (the
+    # median gap, which one message published late, and the catch-up after it, do not move)
+    gaps = np.diff(received.published_ns)
+    assert np.all(gaps >= 0) and np.median(gaps) == pytest.approx(PERIOD / rate, rel=0.05)
 
 
 def test_start_offset_selection_and_remapping(test_node, bag) -> None:
