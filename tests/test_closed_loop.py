@@ -9,7 +9,6 @@ and the Lyapunov function of Sec. IV. Settling times and V's growth go to the re
 from __future__ import annotations
 
 import math
-import re
 import textwrap
 from collections.abc import Mapping
 from typing import Any
@@ -80,6 +79,7 @@ def closed_loop(test_node, tmp_path):
     sim time; ``during(node)`` is called before the simulation resumes (to call services).
     """
     from nav_msgs.msg import Odometry
+    from omnibase_control.controller_node import ODOM_MATCHED
     from omnibase_msgs.msg import ControllerState
     started: list[NodeProcess] = []
 
@@ -112,6 +112,10 @@ def closed_loop(test_node, tmp_path):
             assert _wait_for_text(test_node, player, 'lockstep: /clock publisher found'), player.output()
         assert spin_until(test_node, lambda: test_node.count_publishers('odom') > 0
                           and test_node.count_publishers('controller_state') > 0, 30.0)
+        # ... and on the simulator's and the controller's side: every reader matched by its writer
+        needs = (int(player is not None), 1, 2, 1)  # /clock, joint_states, odom (with this test's) readers; torque writers
+        assert spin_until(test_node, lambda: _matched(sim, needs) and ODOM_MATCHED.format(1) in control.output(),
+                          30.0), sim.output() + control.output()
         if during is not None:
             during(test_node)
         _call_trigger(test_node, 'resume')
@@ -126,21 +130,23 @@ def closed_loop(test_node, tmp_path):
             process.stop()
         for subscription in subscriptions:
             test_node.destroy_subscription(subscription)
-        # No period ran on a timeout, except possibly the first ones: a message sent in the moment
-        # two peers have matched on one side only is lost (volatile QoS), so the first /clock or
-        # state may miss the player or the controller. Each run starts with a constant command
-        # (mostly rest), for which a late or missing first command gives the same result.
+        # No period ran on a timeout: every peer was matched on both sides before t = 0
         late = [line for line in control.log_path.read_text().splitlines()
-                if ('lockstep: answering' in line and not re.search(r'state of 0\.0[0-4]\d s', line))
-                or 'lockstep: a newer joint state' in line]
-        late += [line for line in sim.log_path.read_text().splitlines()
-                 if 'lockstep: no wheel_torque_cmd' in line and not re.search(r'stamped 0\.0[0-4]\d+ s', line)]
+                if 'lockstep: answering' in line or 'lockstep: a newer joint state' in line]
+        late += [line for line in sim.log_path.read_text().splitlines() if 'lockstep: no torque command' in line]
         assert not late, late
         return result
 
     yield run
     for process in started:
         process.stop()
+
+
+def _matched(sim: NodeProcess, needs: tuple[int, ...]) -> bool:
+    """Whether the simulator's latest lockstep line counts at least ``needs`` matched peers."""
+    from omnibase_sim.simulator_node import latest_matches
+    counts = latest_matches(sim.output())
+    return counts is not None and all(have >= need for have, need in zip(counts, needs))
 
 
 def _call_trigger(node, service: str) -> None:
