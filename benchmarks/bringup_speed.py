@@ -4,8 +4,7 @@
 
 Each round runs the demo's closed loop (simulator, controller, scenario player and recorder in
 lockstep, the demo's parameters) once per mode, modes interleaved so that they share the machine's
-load: the four nodes in one ``suite`` process with each executor, the recorder beside a suite of
-the other three (the demo's default), and one process per node.  The
+load: the four nodes in one ``suite`` process with each executor, and one process per node.  The
 figure is the scenario's sim time over the wall time from the simulator's resume to the end of
 the scenario, as the demo prints it; the table gives each mode's median and its ratio to rclpy's
 SingleThreadedExecutor in one process, with the load average of the round.  First, the cost of one
@@ -30,8 +29,8 @@ from omnibase_bringup.orchestration import (CONTROLLER, EXECUTOR_NAMES, PLAYER, 
                                             private_domain)
 from omnibase_bringup.suite import NODES
 
-MODES = [(f'one process, {name}', ['--executor', name, '--recorder-in-suite']) for name in EXECUTOR_NAMES] + [
-    ('one process, static, recorder beside', ['--executor', 'static']), ('one process per node', ['--processes'])]
+MODES = [(f'one process, {name}', ['--executor', name]) for name in EXECUTOR_NAMES] + [
+    ('one process per node', ['--processes'])]
 BASELINE = 'one process, single'
 
 

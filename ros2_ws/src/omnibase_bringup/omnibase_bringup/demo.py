@@ -1,9 +1,8 @@
 """``ros2 run omnibase_bringup demo``: the main job, headless, in one command.
 
 Runs the simulator, the controller, the scenario player and the recorder in lockstep (so the run
-is repeatable bit for bit and goes as fast as the machine allows), by default the first three as
-nodes sharing one process (``suite``) and the recorder beside it (``--recorder-in-suite``: in it
-too), with ``--processes`` one process each; waits for the scenario to end, stops
+is repeatable bit for bit and goes as fast as the machine allows), by default as nodes sharing one
+process (``suite``), with ``--processes`` one process each; waits for the scenario to end, stops
 every node cleanly, analyses the bag, and prints a short summary with the run's speed (sim seconds
 over wall seconds of the scenario).  With ``--real-time`` the nodes run free instead, the
 simulator paced at real time, as with a teleop.  Everything lands in one run folder: the bag, the
@@ -54,7 +53,6 @@ class DemoRun:
     folder: Path
     lockstep: bool
     one_process: bool
-    recorder_in_suite: bool
     wall_seconds: float  # from the simulator's resume to the end of the scenario
     metrics: RunMetrics  # analyze's metrics.json
 
@@ -81,8 +79,6 @@ def parse_arguments(argv: list[str]) -> argparse.Namespace:
                         help='run the nodes free, the simulator paced at real time, instead of in lockstep')
     parser.add_argument('--processes', action='store_true',
                         help='run each node in its own process instead of all in one (suite)')
-    parser.add_argument('--recorder-in-suite', action='store_true',
-                        help='run the recorder in the one-process suite too, instead of in a process of its own beside it')
     parser.add_argument('--executor', choices=EXECUTOR_NAMES, default=EXECUTOR_NAMES[0],
                         help='executor of the one-process suite (default: single)')
     parser.add_argument('--timeout', type=_positive_seconds, default=300.0, help='wall seconds before giving up')
@@ -112,8 +108,7 @@ def drive(args: argparse.Namespace, scenario_file: Path, folder: Path) -> float:
     parameters = node_parameters(scenario_file, folder / 'bag', CONTROL_RATE, lockstep=not args.real_time,
                                  real_time_factor=1.0 if args.real_time else 0.0, extra=extra)
     with orchestrator() as node, ClosedLoopRun(parameters, folder / 'parameters.yaml', folder / 'logs',
-                                               one_process=not args.processes, executor=args.executor,
-                                               recorder_apart=not args.recorder_in_suite) as run:
+                                               one_process=not args.processes, executor=args.executor) as run:
         run.wait_until_connected(node)
         run.resume(node)
         wall = run.wait_until_done(node, args.timeout)
@@ -133,8 +128,7 @@ def analyse(folder: Path) -> RunMetrics:
 def speed_report(run: DemoRun) -> list[str]:
     """The run's speed: sim seconds of the scenario over its wall seconds."""
     sim = run.scenario.duration
-    how = ('one process per node' if not run.one_process else 'nodes in one process' if run.recorder_in_suite
-           else 'simulator, controller and player in one process, recorder beside')
+    how = 'nodes in one process' if run.one_process else 'one process per node'
     return [f'  speed: {sim:.1f} s of sim time in {run.wall_seconds:.2f} s of wall time, '
             f'{sim / run.wall_seconds:.1f}x real time ({how}; load average {os.getloadavg()[0]:.1f})']
 
@@ -206,8 +200,7 @@ def main(argv: list[str] | None = None) -> int:
                             'output folder')
         os.environ['ROS_LOG_DIR'] = str(folder / 'logs')
         wall = drive(args, scenario_file, folder)
-        run = DemoRun(scenario, folder, not args.real_time, not args.processes, args.recorder_in_suite, wall,
-                      analyse(folder))
+        run = DemoRun(scenario, folder, not args.real_time, not args.processes, wall, analyse(folder))
     except (ScenarioError, OSError, RuntimeError, TimeoutError) as error:
         print(f'omnibase demo: {error}', file=sys.stderr)
         return 1

@@ -119,19 +119,15 @@ class ClosedLoopRun:
 
     A context manager: leaving it stops whatever still runs.  With ``one_process`` the nodes
     share one ``omnibase_bringup suite`` process and its executor (``executor``: one of
-    :data:`EXECUTOR_NAMES`), the recorder beside it in a process of its own with ``recorder_apart``
-    (it then records on the other core, outside the suite's interpreter lock: the lockstep demo
-    ran 20-40 % faster so here); otherwise each runs in its own process.  Logs go to
-    ``logs/<process>.log``.
+    :data:`EXECUTOR_NAMES`); otherwise each runs in its own process.  Logs go to ``logs/<process>.log``.
     """
 
     def __init__(self, parameters: Mapping[str, Mapping[str, Any]], params_file: Path, logs: Path,
-                 one_process: bool = True, executor: str = 'single', recorder_apart: bool = True) -> None:
+                 one_process: bool = True, executor: str = 'single') -> None:
         self.names = [name for name in EXECUTABLES if name in parameters]
         self._params_file = write_parameter_file(params_file, parameters)
         self._logs = logs
         self._one_process = one_process
-        self._recorder_apart = recorder_apart
         self._executor = executor
         self._stack = ExitStack()
         self.processes: dict[str, NodeProcess] = {}
@@ -140,11 +136,10 @@ class ClosedLoopRun:
 
     def __enter__(self) -> ClosedLoopRun:
         with self._stack:
-            in_suite = [name for name in self.names if self._process_of(name) == 'suite']
-            if in_suite:
-                self._start('suite', 'omnibase_bringup', 'suite', ['--nodes', *in_suite, '--executor', self._executor])
-            for name in self.names:
-                if name not in in_suite:
+            if self._one_process:
+                self._start('suite', 'omnibase_bringup', 'suite', ['--nodes', *self.names, '--executor', self._executor])
+            else:
+                for name in self.names:
                     self._start(name, *EXECUTABLES[name])
             self._stack = self._stack.pop_all()
         return self
@@ -209,9 +204,7 @@ class ClosedLoopRun:
         return counts is not None and all(have >= need for have, need in zip(counts, needed))
 
     def _process_of(self, name: str) -> str:
-        """The process that runs node ``name``: 'suite' or the node's own."""
-        own = not self._one_process or (self._recorder_apart and name == RECORDER)
-        return name if own else 'suite'
+        return 'suite' if self._one_process else name
 
     def wait_until_connected(self, node: Node, timeout: float = STARTUP_TIMEOUT) -> None:
         """Wait until every node is subscribed where :data:`SUBSCRIBERS` says (in lockstep: and has matched its peers)."""

@@ -33,8 +33,7 @@ def _graph(node, names: list[str]) -> dict[str, tuple[list, list, list]]:
 def _record(test_node, scenario: Path, folder: Path, one_process: bool) -> tuple[dict, BagReader]:
     folder.mkdir()
     parameters = node_parameters(scenario, folder / 'bag', RATE)
-    with ClosedLoopRun(parameters, folder / 'parameters.yaml', folder / 'logs', one_process=one_process,
-                       recorder_apart=False) as run:  # all four nodes in the suite
+    with ClosedLoopRun(parameters, folder / 'parameters.yaml', folder / 'logs', one_process=one_process) as run:
         run.wait_until_connected(test_node)
         graph = _graph(test_node, run.names)
         run.resume(test_node)
