@@ -25,7 +25,4 @@ if [ -f "$_omnibase_root/ros2_ws/install/setup.bash" ]; then
   # shellcheck disable=SC1091
   . "$_omnibase_root/ros2_ws/install/setup.bash"
 fi
-# Fast DDS: reliable heartbeats every 0.1 s (ros2_ws/src/omnibase_ros/config/fastdds.xml), unless a
-# profile of one's own is set
-export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_omnibase_root/ros2_ws/src/omnibase_ros/config/fastdds.xml}"
 unset _omnibase_root _omnibase_system_ros

@@ -32,7 +32,7 @@ from omnibase_ros.contract import CLOCK_TOPIC
 from omnibase_ros.conversions import time_from_ns, time_to_ns
 from omnibase_ros.entry_point import run_node, shutdown_trigger
 from omnibase_ros.parameters import ParameterSpec, declare_parameters
-from omnibase_ros.qos import STREAM_DEPTH
+from omnibase_ros.qos import STREAM_DEPTH, use_fast_heartbeats
 
 from .errors import BagError
 from .message_types import decode, message_class
@@ -248,4 +248,5 @@ def main(args: list[str] | None = None) -> int:
     argv = sys.argv if args is None else args
     positional = remove_ros_args(argv)[1:]
     overrides = [Parameter('bag', value=positional[0])] if positional else []
+    use_fast_heartbeats()  # the end of the bag is acknowledged in 0.1 s, not 3 s
     return run_node(lambda: Replay(parameter_overrides=overrides), argv)

@@ -1,14 +1,12 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
-  Fast DDS defaults for omnibase's nodes (rmw_fastrtps_cpp, the Jazzy default middleware):
-    export FASTRTPS_DEFAULT_PROFILES_FILE=$(ros2 pkg prefix omnibase_ros)/share/omnibase_ros/config/fastdds.xml
-  (env.sh sets it unless it is set already).
-
-  A reliable writer's heartbeat every 0.1 s instead of Fast DDS's 3 s: readers acknowledge on
-  heartbeats, and repair a lost sample only after one.  With 3 s, a node that waits for its last
-  messages to be acknowledged before it exits (replay at the end of a bag, the controller's zero
-  torque on shutdown) waited 2.6 s every time, and a sample lost on a loaded machine came up to 3 s
-  late.  Every ROS QoS policy still comes from the nodes.
+  Fast DDS defaults that `replay` loads for itself (omnibase_ros.qos.use_fast_heartbeats) unless
+  FASTRTPS_DEFAULT_PROFILES_FILE is set: a reliable writer's heartbeat every 0.1 s instead of 3 s.
+  Readers acknowledge on heartbeats: with 3 s the replay waited 2.6 s after the last message of
+  every bag for its acknowledgements.  Not for every node: set for the whole suite, the simulator's
+  heartbeats replayed a stopped controller's backlog of states and clocks to it the moment it went
+  on, and its torque saturated (tests/test_controller_faults.py).  Every ROS QoS policy still comes
+  from the nodes.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
