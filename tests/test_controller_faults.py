@@ -55,13 +55,13 @@ def stamp_of(msg) -> float:
 
 @pytest.fixture
 def start_base():
-    """``start_base(**physical)``: the simulator (free, real time) and the controller (on sim time)."""
+    """``start_base(cmd_vel_timeout, **physical)``: the simulator (free, real time) and the controller (on sim time)."""
     started = []
 
-    def start(**physical) -> tuple[NodeProcess, NodeProcess]:
+    def start(cmd_vel_timeout: float = CMD_VEL_TIMEOUT, **physical) -> tuple[NodeProcess, NodeProcess]:
         sim = NodeProcess('omnibase_sim', 'simulator', params={'publish_rate': RATE, **physical})
         control = NodeProcess('omnibase_control', 'controller', params={
-            'use_sim_time': True, 'control_rate': float(RATE), 'cmd_vel_timeout': CMD_VEL_TIMEOUT, **physical})
+            'use_sim_time': True, 'control_rate': float(RATE), 'cmd_vel_timeout': cmd_vel_timeout, **physical})
         started.extend((control, sim))
         return sim, control
 
@@ -111,7 +111,11 @@ def test_controller_killed_the_simulator_falls_back_to_zero_torque(test_node, st
 
 
 def test_controller_stopped_and_continued_resumes_without_a_spike(test_node, start_base) -> None:
-    sim, control = start_base()
+    # The command stays valid across the 1.5 s stop: what is under test is the step after the stall
+    # (dt capped, the previous sample forgotten). With the usual timeout the last command is stale
+    # when the controller goes on, and it brakes, rightly, until the Twists queued meanwhile are
+    # taken; whether a state comes first is up to the delivery order (4 of 5 CI runs passed so).
+    sim, control = start_base(cmd_vel_timeout=10.0)
     torques, states = Collector(), Collector()
     test_node.create_subscription(WheelTorqueCommand, 'wheel_torque_cmd', torques, 1000)
     test_node.create_subscription(ControllerState, 'controller_state', states, 1000)
