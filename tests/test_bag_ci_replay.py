@@ -157,11 +157,10 @@ def _matched_on_both_sides(node, simulator: NodeProcess, controller: NodeProcess
     simulator's odom, the replay's stamped cmd_vel), as their lockstep log lines say: the first state
     then reaches every reader and the controller's first answer waits for its odom and command."""
     from omnibase_control.controller_node import ODOM_MATCHED
-    from omnibase_sim.simulator_node import latest_matches
+    from omnibase_sim.simulator_node import peers_matched
 
     def matched() -> bool:
-        counts = latest_matches(simulator.output())
-        return (counts is not None and all(have >= need for have, need in zip(counts, (1, 1, 2, 1)))
+        return (peers_matched(simulator.output(), (1, 1, 2, 1))
                 and ODOM_MATCHED.format(1) in controller.output()
                 and 'lockstep: 1 stamped cmd_vel publisher(s)' in controller.output())
     return spin_until(node, matched, 60.0)

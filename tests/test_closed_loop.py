@@ -80,6 +80,7 @@ def closed_loop(test_node, tmp_path):
     """
     from nav_msgs.msg import Odometry
     from omnibase_control.controller_node import ODOM_MATCHED
+    from omnibase_sim.simulator_node import peers_matched
     from omnibase_msgs.msg import ControllerState
     started: list[NodeProcess] = []
 
@@ -114,8 +115,8 @@ def closed_loop(test_node, tmp_path):
                           and test_node.count_publishers('controller_state') > 0, 30.0)
         # ... and on the simulator's and the controller's side: every reader matched by its writer
         needs = (int(player is not None), 1, 2, 1)  # /clock, joint_states, odom (with this test's) readers; torque writers
-        assert spin_until(test_node, lambda: _matched(sim, needs) and ODOM_MATCHED.format(1) in control.output(),
-                          30.0), sim.output() + control.output()
+        assert spin_until(test_node, lambda: peers_matched(sim.output(), needs)
+                          and ODOM_MATCHED.format(1) in control.output(), 30.0), sim.output() + control.output()
         if during is not None:
             during(test_node)
         _call_trigger(test_node, 'resume')
@@ -140,13 +141,6 @@ def closed_loop(test_node, tmp_path):
     yield run
     for process in started:
         process.stop()
-
-
-def _matched(sim: NodeProcess, needs: tuple[int, ...]) -> bool:
-    """Whether the simulator's latest lockstep line counts at least ``needs`` matched peers."""
-    from omnibase_sim.simulator_node import latest_matches
-    counts = latest_matches(sim.output())
-    return counts is not None and all(have >= need for have, need in zip(counts, needs))
 
 
 def _call_trigger(node, service: str) -> None:

@@ -28,7 +28,7 @@ from omnibase_ros.contract import (CLOCK_TOPIC, CMD_VEL_TOPIC, CONTROLLER_STATE_
                                    JOINT_STATES_TOPIC, ODOM_TOPIC, ROLLING_FORCES_TOPIC, WHEEL_TORQUE_CMD_TOPIC)
 from omnibase_ros.processes import NodeProcess
 from omnibase_ros.spinning import call_until_answered, spin_until
-from omnibase_sim.simulator_node import latest_matches
+from omnibase_sim.simulator_node import peers_matched
 
 SIMULATOR, CONTROLLER, PLAYER, RECORDER = 'simulator', 'controller', 'scenario_player', 'recorder'
 EXECUTABLES = {SIMULATOR: ('omnibase_sim', 'simulator'), CONTROLLER: ('omnibase_control', 'controller'),
@@ -198,10 +198,9 @@ class ClosedLoopRun:
             return False
         if SIMULATOR not in self.names:
             return True
-        counts = latest_matches(self.processes[self._process_of(SIMULATOR)].output())
         needed = [sum(name in self.names for name in SUBSCRIBERS['/' + topic.lstrip('/')])
                   for topic in (CLOCK_TOPIC, JOINT_STATES_TOPIC, ODOM_TOPIC)] + [int(CONTROLLER in self.names)]
-        return counts is not None and all(have >= need for have, need in zip(counts, needed))
+        return peers_matched(self.processes[self._process_of(SIMULATOR)].output(), needed)
 
     def _process_of(self, name: str) -> str:
         return 'suite' if self._one_process else name

@@ -27,7 +27,7 @@ thread goes on.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -69,7 +69,7 @@ try:  # stock installs have tf2_msgs; the PyPI wheels do not
 except ImportError:  # pragma: no cover - depends on the install
     TFMessage = None
 
-__all__ = ['MATCHED_LINE', 'MAX_STEPS_PER_CALL', 'SimulatorNode', 'latest_matches', 'main']
+__all__ = ['MATCHED_LINE', 'MAX_STEPS_PER_CALL', 'SimulatorNode', 'peers_matched', 'main']
 
 MAX_STEPS_PER_CALL = 100_000
 """Largest ``step`` request (about a second of work): the call runs in the executor, which answers
@@ -95,10 +95,11 @@ MATCHED_LINE = ('lockstep: matched {} /clock, {} joint_states and {} odom subscr
 _MATCHED = re.compile(re.escape(MATCHED_LINE).replace(r'\{\}', r'(\d+)'))
 
 
-def latest_matches(output: str) -> tuple[int, int, int, int] | None:
-    """The counts of the last :data:`MATCHED_LINE` in a simulator's ``output`` (None before the first)."""
+def peers_matched(output: str, needed: Sequence[int]) -> bool:
+    """Whether the last :data:`MATCHED_LINE` in a simulator's ``output`` counts at least ``needed``
+    (/clock, joint_states and odom readers, wheel_torque_cmd writers); False before the first."""
     lines = _MATCHED.findall(output)
-    return tuple(map(int, lines[-1])) if lines else None
+    return bool(lines) and all(int(have) >= need for have, need in zip(lines[-1], needed))
 
 
 class SimulatorNode(Node):
