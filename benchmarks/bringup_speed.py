@@ -24,7 +24,7 @@ from pathlib import Path
 from rclpy.executors import Executor, SingleThreadedExecutor
 
 from omnibase_bringup import demo
-from omnibase_bringup.executor import StaticSingleThreadedExecutor
+from omnibase_ros.executor import StaticSingleThreadedExecutor
 from omnibase_bringup.orchestration import (CONTROLLER, EXECUTOR_NAMES, PLAYER, RECORDER, SIMULATOR, checked_scenario,
                                             private_domain)
 from omnibase_bringup.suite import NODES

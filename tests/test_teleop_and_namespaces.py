@@ -78,7 +78,11 @@ def start_base(namespace: str | None = None, lockstep: bool = False) -> tuple[No
     mode = {'lockstep': True} if lockstep else {}
     simulator = NodeProcess('omnibase_sim', 'simulator', namespace=namespace, remaps=clock, params={
         **prefix, **mode, **({'start_paused': True, 'publish_rate': 200, 'real_time_factor': 0.0} if lockstep else {})})
-    controller = NodeProcess('omnibase_control', 'controller', params={'use_sim_time': True, **prefix, **mode},
+    # In lockstep sim time runs as fast as the loop, and the Twists come at wall-clock times: the
+    # command must not time out in sim time between two of them.
+    held = {'cmd_vel_timeout': 30.0} if lockstep else {}
+    controller = NodeProcess('omnibase_control', 'controller', params={'use_sim_time': True, **prefix, **mode,
+                                                                        **held},
                              namespace=namespace, remaps=clock)
     return simulator, controller
 

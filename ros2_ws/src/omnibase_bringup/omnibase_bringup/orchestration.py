@@ -44,7 +44,7 @@ SUBSCRIBERS = {'/' + topic.lstrip('/'): nodes for topic, nodes in (
 
 EXECUTOR_NAMES = ('static', 'single', 'multi')
 """The executors of the one-process suite: the StaticSingleThreadedExecutor of
-:mod:`omnibase_bringup.executor` (the default, the fastest here), rclpy's SingleThreadedExecutor and
+:mod:`omnibase_ros.executor` (the default, the fastest here), rclpy's SingleThreadedExecutor and
 MultiThreadedExecutor.  rclpy.experimental.EventsExecutor is not offered: it refuses
 guard conditions (the simulator's shutdown trigger), and with a timer in their place it took the
 messages of the recorder's polled subscriptions (403 of 6001 /clock recorded) and changed the

@@ -26,10 +26,10 @@ from omnibase_bag.recorder_node import Recorder
 from omnibase_control.controller_node import ControllerNode
 from omnibase_control.scenario_player import ScenarioPlayer
 from omnibase_ros.entry_point import run_nodes
+from omnibase_ros.executor import StaticSingleThreadedExecutor
 from omnibase_sim.simulator_node import SimulatorNode
 
 from .cli import OneLineParser
-from .executor import StaticSingleThreadedExecutor
 from .orchestration import CONTROLLER, EXECUTABLES, EXECUTOR_NAMES, PLAYER, RECORDER, SIMULATOR
 
 NODES: dict[str, Callable[..., Node]] = {SIMULATOR: SimulatorNode, CONTROLLER: ControllerNode,

@@ -17,7 +17,10 @@ The protocol:
   writer of the commands), then at each control-period boundary (every ``state_period_steps``
   steps) for the command stamped with the current sim time.  It latches inputs only there, so the
   trajectory depends on the commands, not on when they arrive.  No such command within
-  ``lockstep_timeout`` (wall s): logged, and the period runs with the torque held.
+  ``lockstep_timeout`` (wall s) of reaching the boundary: logged, and the period runs with the
+  torque held.  Unpaced (factor 0), an answer that finds the thread waiting for it runs the
+  period at once in the caller's thread (the executor's), the same steps and publications: no
+  hand-over to the physics thread and back, and the period's messages go out together.
 - Running free, pending inputs are latched at every step, and the commands that arrived are
   taken by the physics thread once per wake-up of the pacer (and at the start of each step call).
 - :meth:`~PhysicsLoop.step` runs steps at once in the caller's thread, only while paused.
@@ -116,13 +119,15 @@ class PhysicsLoop:
         self._thread_priority = thread_priority
         self._publish_clock, self._publish_state, self._take_commands = publish_clock, publish_state, take_commands
         self._peers_ready, self._set_priority, self._log, self._on_failure = peers_ready, set_priority, log, on_failure
-        self._sleep = sleep
+        self._clock, self._sleep = clock, sleep
         self._lock = Condition()
         self._wake = Event()
         self._paused = start_paused
         self._started = False  # whether the initial /clock and state went out
         self._stopping = False
         self._answered_ns: int | None = None  # header stamp of the last command (lockstep: the answer)
+        self._parked = False  # lockstep: the physics thread waits at a boundary for its answer
+        self._reached_ns = 0  # clock() when the current boundary was reached (the answer's timeout starts)
         self._priority = 0  # the physics thread's current priority (0: normal)
         self._thread: Thread | None = None
         self.pacer = Pacer(NS_PER_S / sim.physics_rate, real_time_factor, self._nap, clock,
@@ -206,20 +211,45 @@ class PhysicsLoop:
     def _await_answer(self) -> bool:
         """Lockstep (lock held, released while waiting): the command stamped with the current sim time.
 
-        False when paused or stopped meanwhile; after ``lockstep_timeout`` logged and True.
+        While the thread waits, an answer may run the period in its caller's thread
+        (:meth:`command`); the wait then goes on for the next boundary.  False when paused or
+        stopped meanwhile; after ``lockstep_timeout`` logged and True.
         """
-        now = self._sim.time_ns
-        if self._answered_ns == now:
+        sim = self._sim
+        if self._answered_ns == sim.time_ns:
             return True
-        answered = self._lock.wait_for(
-            lambda: self._answered_ns == now or self._paused or self._stopping, self.lockstep_timeout)
-        if self._paused or self._stopping:
-            return False
+        self._parked, self._reached_ns = True, self._clock()
+        try:
+            while True:
+                now = sim.time_ns
+                remaining = self.lockstep_timeout - (self._clock() - self._reached_ns) / NS_PER_S
+                answered = self._lock.wait_for(
+                    lambda: self._answered_ns == now or self._paused or self._stopping or sim.time_ns != now,
+                    max(remaining, 0.0))
+                if self._paused or self._stopping:
+                    return False
+                if sim.time_ns == now:
+                    break
+        finally:
+            self._parked = False
         if not answered:
             self._log(LoopEvent.LOCKSTEP_TIMEOUT, f'lockstep: no torque command stamped {now / NS_PER_S:.6f} s '
                                                   f'within {self.lockstep_timeout} s; going on with the held torque')
         self.pacer.restart()
         return True
+
+    def _run_answered_period(self) -> None:
+        """Lockstep, unpaced (lock held, the physics thread parked): the period of the answer, in this thread.
+
+        An answer given from a publication of this period goes to the physics thread, not deeper here.
+        """
+        self._parked = False
+        try:
+            for k in range(self.state_period_steps):
+                self._advance(latch=k == 0, take_commands=False)
+        except Exception:  # noqa: BLE001 - as on the physics thread
+            self._on_failure(traceback.format_exc())
+        self._parked, self._reached_ns = True, self._clock()
 
     def _advance(self, latch: bool, take_commands: bool) -> None:
         """One physics step (lock held): apply pending inputs, integrate, publish /clock and the state.
@@ -270,7 +300,11 @@ class PhysicsLoop:
         with self._lock:
             clipped = self._sim.command(torque)
             self._answered_ns = stamp_ns
-            self._lock.notify_all()
+            if (self._parked and stamp_ns == self._sim.time_ns and self.pacer.factor == 0
+                    and not self._paused and not self._stopping):
+                self._run_answered_period()
+            else:
+                self._lock.notify_all()
         return clipped
 
     def push(self, wrench: Sequence[float], duration: float) -> None:

@@ -160,8 +160,8 @@ class SimulatorNode(Node):
         self._shut_down = shutdown_trigger(self)
         logger = self.get_logger()
         loggers = {  # one call site each: rclpy throttles per call site
-            LoopEvent.INFO: logger.info,
-            LoopEvent.LOCKSTEP_TIMEOUT: logger.warning,
+            LoopEvent.INFO: lambda text: logger.info(text),
+            LoopEvent.LOCKSTEP_TIMEOUT: lambda text: logger.warning(text),
             LoopEvent.STEP_REFUSED: lambda text: logger.error(text, throttle_duration_sec=_THROTTLE_S),
             LoopEvent.TORQUE_EXPIRED: lambda text: logger.warning(text, throttle_duration_sec=_THROTTLE_S),
         }

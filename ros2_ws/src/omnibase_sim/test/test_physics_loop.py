@@ -322,6 +322,24 @@ def test_a_pause_ends_a_lockstep_wait_a_step_call_runs_and_resume_waits_for_the_
     assert [state for _, state, _ in h.states] == _offline([A, None, B])
 
 
+def test_unpaced_an_answer_to_the_waiting_thread_runs_its_period_in_the_callers_thread(watched) -> None:
+    publishers: list[str] = []
+    h = Harness(lockstep=True, lockstep_timeout=1.0,
+                on_state=lambda h, t: publishers.append(threading.current_thread().name))
+    h.loop.start()
+    answers: list[list[float]] = []
+    for k in range(3):
+        _until(lambda: h.state_times()[-1:] == [k * 10 * MS] and h.loop.lock.waiting)  # parked at that boundary
+        answers.append(_momentum_law(h, k * 10 * MS))
+        h.loop.command(answers[-1], k * 10 * MS)
+    _until(lambda: len(h.states) >= 5)  # 30 ms never answered: its timeout, then the physics thread's period
+    h.loop.stop()
+    assert publishers[:5] == ['physics'] + [threading.current_thread().name] * 3 + ['physics']
+    timeouts = [text for event, text in h.events if event is LoopEvent.LOCKSTEP_TIMEOUT]
+    assert '0.030000 s' in timeouts[0]  # the wait went on from each boundary the answers reached
+    assert [state for _, state, _ in h.states[:5]] == _offline(answers + [None])
+
+
 # --- stop, wake, refused steps, failures -------------------------------------------------------------
 
 def _paused(h: Harness) -> bool:

@@ -130,6 +130,19 @@ def test_lockstep_gives_the_same_trajectory_bit_for_bit_while_the_cpu_is_loaded(
     assert idle[100][4] != 0.0  # the base moved: the comparison is not of two rests
 
 
+def test_an_answer_that_never_comes_is_logged_and_the_run_goes_on_with_the_torque_held(simulator) -> None:
+    """A controller that stops answering does not stop the simulator: each boundary waits
+    lockstep_timeout, logs it, and runs the period with the held torque."""
+    process, client = simulator(lockstep=True, real_time_factor=0.0, publish_rate=100, lockstep_timeout=0.1)
+    client.wait_for_command_link()
+    assert client.spin_until(lambda: len(client.joints) >= 4), process.output()
+    assert [time_to_ns(m.header.stamp) for m in client.joints.messages[:4]] == [0, 10 * MS, 20 * MS, 30 * MS]
+    assert all(list(m.effort) == [0.0, 0.0, 0.0] for m in client.joints.messages[:4])
+    for k in range(3):
+        assert _wait_for_log(process, f'no torque command stamped 0.0{k}0000 s within 0.1 s', client.node)
+    assert process.running(), process.output()
+
+
 # --- /clock and the world-control services ------------------------------------------------------
 
 def test_clock_period_steps_thins_the_clock_but_every_state_has_its_clock(simulator) -> None:

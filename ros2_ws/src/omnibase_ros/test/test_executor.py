@@ -10,10 +10,10 @@ import pytest
 rclpy = pytest.importorskip('rclpy')
 
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from std_msgs.msg import String  # noqa: E402
+from std_msgs.msg import Int32, String  # noqa: E402
 from std_srvs.srv import SetBool  # noqa: E402
 
-from omnibase_bringup.executor import StaticSingleThreadedExecutor  # noqa: E402
+from omnibase_ros.executor import StaticSingleThreadedExecutor  # noqa: E402
 from omnibase_ros.polling import NeverExecuted  # noqa: E402
 
 
@@ -77,3 +77,69 @@ def test_the_static_executor_runs_what_rclpys_runs() -> None:
                 ('late', 'd')]
     assert _script(SingleThreadedExecutor) == expected
     assert _script(StaticSingleThreadedExecutor) == expected
+
+
+def test_a_service_is_answered_while_a_1_khz_timer_keeps_the_static_executor_busy() -> None:
+    """Services join a wait only now and then: a steady stream of other work must not starve them."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    server = rclpy.create_node('server', context=context)
+    caller = rclpy.create_node('caller', context=context)
+    executor = StaticSingleThreadedExecutor(context=context)
+    executor.add_node(server)
+    executor.add_node(caller)
+    try:
+        ticks: list[int] = []
+        server.create_timer(0.001, lambda: ticks.append(1))
+        server.create_service(SetBool, 'flip', lambda request, response: (
+            setattr(response, 'success', not request.data), response)[1])
+        client = caller.create_client(SetBool, 'flip')
+        assert client.wait_for_service(timeout_sec=10.0)
+        answers = []
+        for data in (True, False, True):
+            future = client.call_async(SetBool.Request(data=data))
+            assert _spin_until(executor, future.done)
+            answers.append(future.result().success)
+        assert answers == [False, True, False]
+        assert len(ticks) > 0  # the timer ran between the requests
+    finally:
+        executor.shutdown()
+        server.destroy_node()
+        caller.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def test_a_subscription_swapped_in_a_callback_for_one_of_another_type_receives() -> None:
+    """The controller swaps its cmd_vel subscription from a timer, for one of another type: the old
+    one must be gone at once, or the new one cannot be made."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    talker = rclpy.create_node('talker', context=context)
+    listener = rclpy.create_node('listener', context=context)
+    executor = StaticSingleThreadedExecutor(context=context)
+    executor.add_node(talker)
+    executor.add_node(listener)
+    try:
+        publisher = talker.create_publisher(String, 'chatter', 10)
+        heard: list[int] = []
+        subscriptions = [listener.create_subscription(String, 'chatter', lambda msg: heard.append('old'), 10)]
+
+        def swap() -> None:
+            if len(subscriptions) == 1:
+                listener.destroy_subscription(subscriptions[0])
+                subscriptions.append(listener.create_subscription(Int32, 'chatter',
+                                                                  lambda msg: heard.append(msg.data), 10))
+        assert _spin_until(executor, lambda: publisher.get_subscription_count() == 1)
+        talker.destroy_publisher(publisher)  # a String publisher in this process would hold the topic's type
+        timer = listener.create_timer(0.01, swap)
+        assert _spin_until(executor, lambda: len(subscriptions) == 2)  # the Int32 one could be made
+        timer.cancel()
+        numbers = talker.create_publisher(Int32, 'chatter', 10)
+        assert _spin_until(executor, lambda: numbers.get_subscription_count() == 1)
+        numbers.publish(Int32(data=7))
+        assert _spin_until(executor, lambda: heard == [7])
+    finally:
+        executor.shutdown()
+        talker.destroy_node()
+        listener.destroy_node()
+        rclpy.try_shutdown(context=context)

@@ -3,16 +3,17 @@
 rclpy's SingleThreadedExecutor gathers every entity of every node, enters each handle and builds a
 new wait set for each wait, and handles one callback per wait: with the simulator, the
 controller, the scenario player and the recorder in one process (about 100 entities) that took
-2.7 ms per wake-up here, several times a lockstep control period.  This executor, like rclcpp's
-StaticSingleThreadedExecutor, keeps the entities and the wait set until a node adds or removes
-one (rclpy then calls :meth:`wake`), runs every callback one wait made ready, and looks at the
-QoS events every :data:`EVENT_PERIOD_NS` only (59 us per wake-up here with the four nodes).  Callbacks
-run as rclpy runs them (a subscription's message, a service's request and response, a timer
-after ``call_timer``, a client's future); QoS events and coroutine tasks go to rclpy's own loop
+2.7 ms per wake-up here, several times a lockstep control period.  This executor, like
+rclcpp's StaticSingleThreadedExecutor, keeps the entities and the wait set until a node adds or
+removes one (rclpy then calls :meth:`wake`), runs every callback one wait made ready, and waits
+on the services and the QoS events every :data:`OCCASIONAL_PERIOD_NS` only.  Callbacks run as
+rclpy runs them (a subscription's message, a service's request and response, a timer after
+``call_timer``, a client's future); QoS events and coroutine tasks go to rclpy's own loop
 (:meth:`SingleThreadedExecutor.spin_once`) as tasks.
 """
 from __future__ import annotations
 
+import threading
 import time
 from contextlib import ExitStack
 from dataclasses import dataclass, field
@@ -25,10 +26,17 @@ from rclpy.subscription import Subscription
 from rclpy.utilities import timeout_sec_to_nsec
 
 
-EVENT_PERIOD_NS = 100_000_000
-"""Waitables (the QoS event handlers of every publisher and subscription: incompatible QoS, lost
-messages) join a wait at most this often (ns of wall time): they are rare, and adding the 40 of them
-to every wait cost more than the rest of it; an event waits at most this long."""
+OCCASIONAL_PERIOD_NS = 10_000_000
+"""Services (the parameter services of every node, the simulator's pause, resume, step and reset)
+and waitables (the QoS event handlers of every publisher and subscription: incompatible QoS, lost
+messages) join a wait at most this often (ns of wall time), and whenever the wait before came back
+empty: they are rare, and the 30 services and 40 waitables of the four nodes cost more to add to
+every wait than the rest of it.  A wait without them ends by then, so a request waits at most this
+long."""
+
+
+_FREQUENT = ('guard_condition', 'timer', 'subscription', 'client')
+"""The kinds of entity in every wait."""
 
 
 @dataclass
@@ -50,21 +58,32 @@ class StaticSingleThreadedExecutor(SingleThreadedExecutor):
 
     def __init__(self, *, context: Any = None) -> None:
         super().__init__(context=context)
-        self._plan: _Plan | None = None
-        self._next_events_ns = 0  # time.monotonic_ns() from which the next wait includes the waitables
+        self._plan: _Plan | None = None  # used and released on the executor's thread only
+        self._stale = False  # the nodes' entities changed: release the plan and build another before the next wait
+        self._calling: int | None = None  # threading.get_ident() of the thread running this wait's callbacks
+        self._next_occasional_ns = 0  # time.monotonic_ns() from which a wait includes services and waitables
 
     def wake(self) -> None:
         """A node added or removed an entity: rebuild the wait set before the next wait."""
-        self._plan = None
+        self._entities_changed()
         super().wake()
 
     def add_node(self, node: Any) -> bool:
-        self._plan = None
+        self._entities_changed()
         return super().add_node(node)
 
     def remove_node(self, node: Any) -> None:
-        self._plan = None
+        self._entities_changed()
         super().remove_node(node)
+
+    def _entities_changed(self) -> None:
+        """Rebuild before the next wait; from a callback, release the plan now: an entity the
+        callback destroyed goes at once, as with rclpy's executor (a subscription swapped for one
+        of another type on the same topic needs the old one gone), and this wait's other
+        callbacks wait for the next one."""
+        self._stale = True
+        if self._calling == threading.get_ident():
+            self._release()
 
     def shutdown(self, timeout_sec: float | None = None) -> bool:
         self._release()
@@ -110,8 +129,10 @@ class StaticSingleThreadedExecutor(SingleThreadedExecutor):
         if self._tasks:
             super().spin_once(timeout_sec)
             return
-        plan = self._plan or self._build()
-        self._plan = plan
+        if self._plan is None or self._stale:
+            self._stale = False
+            self._plan = self._build()  # releases the entities of the old plan: a destroyed one goes now
+        plan = self._plan
         wait_set = plan.wait_set
         wait_set.clear_entities()
         for handle_owner in plan.subscriptions.values():
@@ -122,34 +143,57 @@ class StaticSingleThreadedExecutor(SingleThreadedExecutor):
             wait_set.add_timer(handle_owner.handle)
         for handle_owner in plan.clients.values():
             wait_set.add_client(handle_owner.handle)
-        for handle_owner in plan.services.values():
-            wait_set.add_service(handle_owner.handle)
+        timeout_ns = timeout_sec_to_nsec(timeout_sec)
         now = time.monotonic_ns()
-        with_events = now >= self._next_events_ns
-        if with_events:
-            self._next_events_ns = now + EVENT_PERIOD_NS
+        occasional = now >= self._next_occasional_ns
+        if occasional:
+            self._next_occasional_ns = now + OCCASIONAL_PERIOD_NS
+            for handle_owner in plan.services.values():
+                wait_set.add_service(handle_owner.handle)
             for waitable in plan.waitables:
                 waitable.add_to_wait_set(wait_set)
-        wait_set.wait(timeout_sec_to_nsec(timeout_sec))
+        elif timeout_ns < 0 or timeout_ns > self._next_occasional_ns - now:
+            timeout_ns = self._next_occasional_ns - now
+        wait_set.wait(timeout_ns)
         if not self._context.ok():
             raise ExternalShutdownException()
-        for waitable in plan.waitables if with_events else ():  # rclpy's own loop runs them as tasks
-            if waitable.is_ready(wait_set):
+        guards, timers, subscriptions, clients = (wait_set.get_ready_entities(kind) for kind in _FREQUENT)
+        services = wait_set.get_ready_entities('service')
+        if not (occasional or guards or timers or subscriptions or clients):
+            self._next_occasional_ns = 0  # nothing came: the next wait, with everything, may block
+        self._calling = threading.get_ident()
+        try:
+            self._call(plan, wait_set if occasional else None, guards, timers, subscriptions, clients, services)
+        finally:
+            self._calling = None
+
+    def _call(self, plan: _Plan, events: Any, guards: list[int], timers: list[int], subscriptions: list[int],
+              clients: list[int], services: list[int]) -> None:
+        """Run the callbacks one wait made ready (QoS events: ``events`` is the wait set, else None),
+        until a callback changes the entities."""
+        for waitable in plan.waitables if events is not None else ():  # rclpy's own loop runs them as tasks
+            if waitable.is_ready(events):
                 self.create_task(waitable.execute, waitable.take_data())
-        for pointer in wait_set.get_ready_entities('guard_condition'):
+        for pointer in guards:
             guard = plan.guards[pointer]
             if guard is self._guard:
-                self._plan = None  # a node was added or removed: rebuild
+                self._stale = True  # a node was added or removed: rebuild
             elif guard.callback is not None:
                 guard.callback()
-        for pointer in wait_set.get_ready_entities('timer'):
+        for pointer in timers:
+            if self._plan is not plan:
+                return
             timer = plan.timers[pointer]
             if timer.handle.is_timer_ready():
                 timer.handle.call_timer()
                 timer.callback()
-        for pointer in wait_set.get_ready_entities('subscription'):
+        for pointer in subscriptions:
+            if self._plan is not plan:
+                return
             self._take_and_call(plan.subscriptions[pointer])
-        for pointer in wait_set.get_ready_entities('client'):
+        for pointer in clients:
+            if self._plan is not plan:
+                return
             client = plan.clients[pointer]
             header, response = client.handle.take_response(client.srv_type.Response)
             if header is not None:
@@ -159,7 +203,9 @@ class StaticSingleThreadedExecutor(SingleThreadedExecutor):
                     continue
                 future._set_executor(self)
                 future.set_result(response)
-        for pointer in wait_set.get_ready_entities('service'):
+        for pointer in services:
+            if self._plan is not plan:
+                return
             service = plan.services[pointer]
             request, header = service.handle.service_take_request(service.srv_type.Request)
             if header is not None:
