@@ -8,9 +8,11 @@ from collections.abc import Callable, Sequence
 
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+
+from .executor import StaticSingleThreadedExecutor
 
 
 SIGNAL_CHECK_PERIOD = 0.2  # s: how often the executor returns to Python, where signals are handled
@@ -97,11 +99,11 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -
     Signals, a ValueError while the node is built and the exit code are handled as ``run_nodes``
     describes.
     """
-    return _run(rclpy.get_default_context(), [make_node], args, SingleThreadedExecutor)
+    return _run(rclpy.get_default_context(), [make_node], args, StaticSingleThreadedExecutor)
 
 
 def run_nodes(makers: Sequence[Callable[..., Node]], args: Sequence[str] | None = None,
-              executor: Callable[..., Executor] = SingleThreadedExecutor) -> int:
+              executor: Callable[..., Executor] = StaticSingleThreadedExecutor) -> int:
     """Create the nodes, spin them in one executor until SIGINT/SIGTERM or a node ends the run.
 
     Each maker is called with ``context=``, in order (a node class, or a function taking

@@ -1,15 +1,15 @@
-"""A single-threaded executor that builds its wait set once, for several nodes in one process.
+"""A single-threaded executor that builds its wait set once: every omnibase executable spins one.
 
 rclpy's SingleThreadedExecutor gathers every entity of every node, enters each handle and builds a
 new wait set for each wait, and handles one callback per wait: with the simulator, the
 controller, the scenario player and the recorder in one process (about 100 entities) that took
-2.7 ms per wake-up here, several times a lockstep control period.  This executor, like
+2.7 ms per wake-up here, several times a lockstep control period, and a controller of its own on
+sim time (1,200 wake-ups/s at 200 Hz) spent a third of its CPU there.  This executor, like
 rclcpp's StaticSingleThreadedExecutor, keeps the entities and the wait set until a node adds or
 removes one (rclpy then calls :meth:`wake`), runs every callback one wait made ready, and waits
 on the services and the QoS events every :data:`OCCASIONAL_PERIOD_NS` only.  Callbacks run as
 rclpy runs them (a subscription's message, a service's request and response, a timer after
-``call_timer``, a client's future); QoS events and coroutine tasks go to rclpy's own loop
-(:meth:`SingleThreadedExecutor.spin_once`) as tasks.
+``call_timer``, a client's future); QoS events and coroutines run as tasks, as rclpy runs them.
 """
 from __future__ import annotations
 
@@ -127,8 +127,7 @@ class StaticSingleThreadedExecutor(SingleThreadedExecutor):
     def spin_once(self, timeout_sec: float | None = None) -> None:
         """Wait up to ``timeout_sec`` for work, then run every callback that became ready."""
         if self._tasks:
-            super().spin_once(timeout_sec)
-            return
+            self._run_tasks()
         if self._plan is None or self._stale:
             self._stale = False
             self._plan = self._build()  # releases the entities of the old plan: a destroyed one goes now
@@ -171,7 +170,7 @@ class StaticSingleThreadedExecutor(SingleThreadedExecutor):
               clients: list[int], services: list[int]) -> None:
         """Run the callbacks one wait made ready (QoS events: ``events`` is the wait set, else None),
         until a callback changes the entities."""
-        for waitable in plan.waitables if events is not None else ():  # rclpy's own loop runs them as tasks
+        for waitable in plan.waitables if events is not None else ():  # run as tasks, as rclpy does
             if waitable.is_ready(events):
                 self.create_task(waitable.execute, waitable.take_data())
         for pointer in guards:
@@ -210,6 +209,19 @@ class StaticSingleThreadedExecutor(SingleThreadedExecutor):
             request, header = service.handle.service_take_request(service.srv_type.Request)
             if header is not None:
                 service.send_response(service.callback(request, service.srv_type.Response()), header)
+
+    def _run_tasks(self) -> None:
+        """Run the tasks (QoS events, coroutines, futures' done callbacks) as rclpy's loop does,
+        without its wait: that one would take entities out of turn and keep their handles."""
+        with self._tasks_lock:
+            tasks = list(self._tasks)
+        for task, _, _ in reversed(tasks):
+            if not task.executing() and not task.done():
+                task()
+                if task.exception() is not None:
+                    raise task.exception()
+        with self._tasks_lock:
+            self._tasks = [entry for entry in self._tasks if not entry[0].done() and not entry[0].cancelled()]
 
     @staticmethod
     def _take_and_call(subscription: Subscription) -> None:

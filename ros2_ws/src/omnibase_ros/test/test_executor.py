@@ -9,7 +9,9 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy')
 
+from rclpy.event_handler import SubscriptionEventCallbacks  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from std_msgs.msg import Int32, String  # noqa: E402
 from std_srvs.srv import SetBool  # noqa: E402
 
@@ -56,8 +58,15 @@ def _script(executor_type) -> list:
         assert _spin_until(executor, lambda: ('guard', None) in calls)
         assert client.wait_for_service(timeout_sec=10.0)
         future = client.call_async(SetBool.Request(data=True))
-        assert _spin_until(executor, future.done)
+        future.add_done_callback(lambda done: calls.append(('done callback', done.result().success)))  # a task
+        assert _spin_until(executor, lambda: ('done callback', False) in calls)
         calls.append(('response', future.result().success))
+        # a QoS event (a task too): a best-effort writer for a reliable reader
+        listener.create_subscription(String, 'strict', lambda msg: None, QoSProfile(depth=10), event_callbacks=(
+            SubscriptionEventCallbacks(incompatible_qos=lambda event: calls.append(('incompatible', None))
+                                       if ('incompatible', None) not in calls else None)))
+        talker.create_publisher(String, 'strict', QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+        assert _spin_until(executor, lambda: ('incompatible', None) in calls)
         # an entity created while spinning (the recorder subscribes to topics as they appear)
         talker.create_subscription(String, 'late', lambda msg: calls.append(('late', msg.data)), 10)
         late = listener.create_publisher(String, 'late', 10)
@@ -73,8 +82,8 @@ def _script(executor_type) -> list:
 
 
 def test_the_static_executor_runs_what_rclpys_runs() -> None:
-    expected = [('message', 'a'), ('message', 'b'), ('message', 'c'), ('guard', None), ('response', False),
-                ('late', 'd')]
+    expected = [('message', 'a'), ('message', 'b'), ('message', 'c'), ('guard', None), ('done callback', False),
+                ('response', False), ('incompatible', None), ('late', 'd')]
     assert _script(SingleThreadedExecutor) == expected
     assert _script(StaticSingleThreadedExecutor) == expected
 
@@ -143,3 +152,4 @@ def test_a_subscription_swapped_in_a_callback_for_one_of_another_type_receives()
         talker.destroy_node()
         listener.destroy_node()
         rclpy.try_shutdown(context=context)
+
