@@ -4,6 +4,9 @@ same calls with either executor."""
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
 
 import pytest
 
@@ -26,17 +29,28 @@ def _spin_until(executor, predicate, timeout: float = 10.0) -> bool:
     return predicate()
 
 
-def _script(executor_type) -> list:
-    """What the callbacks saw, in order of kind: the same list from either executor."""
+@contextmanager
+def _nodes(executor_type, *names: str) -> Iterator[tuple[Any, list[Any]]]:
+    """An executor of ``executor_type`` spinning nodes of these names in a context of their own."""
     context = rclpy.Context()
     rclpy.init(context=context)
-    calls: list = []
-    talker = rclpy.create_node('talker', context=context)
-    listener = rclpy.create_node('listener', context=context)
+    nodes = [rclpy.create_node(name, context=context) for name in names]
     executor = executor_type(context=context)
-    executor.add_node(talker)
-    executor.add_node(listener)
+    for node in nodes:
+        executor.add_node(node)
     try:
+        yield executor, nodes
+    finally:
+        executor.shutdown()
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def _script(executor_type) -> list:
+    """What the callbacks saw, in order of kind: the same list from either executor."""
+    calls: list = []
+    with _nodes(executor_type, 'talker', 'listener') as (executor, (talker, listener)):
         publisher = talker.create_publisher(String, 'chatter', 10)
         listener.create_subscription(String, 'chatter', lambda msg: calls.append(('message', msg.data)), 10)
         listener.create_subscription(String, 'chatter', lambda msg: calls.append(('never', msg.data)), 10,
@@ -73,11 +87,6 @@ def _script(executor_type) -> list:
         assert _spin_until(executor, lambda: late.get_subscription_count() == 1)
         late.publish(String(data='d'))
         assert _spin_until(executor, lambda: ('late', 'd') in calls)
-    finally:
-        executor.shutdown()
-        talker.destroy_node()
-        listener.destroy_node()
-        rclpy.try_shutdown(context=context)
     return calls
 
 
@@ -90,14 +99,7 @@ def test_the_static_executor_runs_what_rclpys_runs() -> None:
 
 def test_a_service_is_answered_while_a_1_khz_timer_keeps_the_static_executor_busy() -> None:
     """Services join a wait only now and then: a steady stream of other work must not starve them."""
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    server = rclpy.create_node('server', context=context)
-    caller = rclpy.create_node('caller', context=context)
-    executor = StaticSingleThreadedExecutor(context=context)
-    executor.add_node(server)
-    executor.add_node(caller)
-    try:
+    with _nodes(StaticSingleThreadedExecutor, 'server', 'caller') as (executor, (server, caller)):
         ticks: list[int] = []
         server.create_timer(0.001, lambda: ticks.append(1))
         server.create_service(SetBool, 'flip', lambda request, response: (
@@ -111,24 +113,12 @@ def test_a_service_is_answered_while_a_1_khz_timer_keeps_the_static_executor_bus
             answers.append(future.result().success)
         assert answers == [False, True, False]
         assert len(ticks) > 0  # the timer ran between the requests
-    finally:
-        executor.shutdown()
-        server.destroy_node()
-        caller.destroy_node()
-        rclpy.try_shutdown(context=context)
 
 
 def test_a_subscription_swapped_in_a_callback_for_one_of_another_type_receives() -> None:
     """The controller swaps its cmd_vel subscription from a timer, for one of another type: the old
     one must be gone at once, or the new one cannot be made."""
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    talker = rclpy.create_node('talker', context=context)
-    listener = rclpy.create_node('listener', context=context)
-    executor = StaticSingleThreadedExecutor(context=context)
-    executor.add_node(talker)
-    executor.add_node(listener)
-    try:
+    with _nodes(StaticSingleThreadedExecutor, 'talker', 'listener') as (executor, (talker, listener)):
         publisher = talker.create_publisher(String, 'chatter', 10)
         heard: list[int] = []
         subscriptions = [listener.create_subscription(String, 'chatter', lambda msg: heard.append('old'), 10)]
@@ -147,9 +137,4 @@ def test_a_subscription_swapped_in_a_callback_for_one_of_another_type_receives()
         assert _spin_until(executor, lambda: numbers.get_subscription_count() == 1)
         numbers.publish(Int32(data=7))
         assert _spin_until(executor, lambda: heard == [7])
-    finally:
-        executor.shutdown()
-        talker.destroy_node()
-        listener.destroy_node()
-        rclpy.try_shutdown(context=context)
 
