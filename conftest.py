@@ -10,8 +10,12 @@ ROOT = Path(__file__).resolve().parent
 
 
 def _configure_ros_environment() -> None:
-    # One domain per test session keeps parallel runs on one machine apart (ids 1-100 are safe for DDS).
+    # One domain per test session keeps parallel runs on one machine apart (ids 1-100 are safe for
+    # DDS); the pytest-xdist workers (gw0, gw1, ...) each take one of the next ids.
     os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+    worker = os.environ.get('PYTEST_XDIST_WORKER')
+    if worker:
+        os.environ['ROS_DOMAIN_ID'] = str((int(os.environ['ROS_DOMAIN_ID']) + int(worker[2:])) % 100 + 1)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     log_dir = ROOT / 'ros2_ws' / 'log' / 'test-ros'
     log_dir.mkdir(parents=True, exist_ok=True)

@@ -10,14 +10,16 @@ Latency, both through two DDS hops between processes on this machine:
 1. cmd_vel -> torque: joint states at 200 Hz (stamped with the wall clock) from this process, the
    controller stepping on each, acceleration limits off. Each sample publishes a Twist with a new
    vx and waits for the first controller_state whose command carries it (published right after
-   the torque command of the same step). Target: half a period (2.5 ms) plus one one-way transport.
+   the torque command of the same step: the latest step, redone with the command on its arrival).
+   Target: half a period (2.5 ms) plus one one-way transport.
 2. joint state -> torque: the controller in lockstep; each sample publishes a JointState stamped t
    and waits for the WheelTorqueCommand stamped t (round trip through DDS and the PID step).
 
 CPU: for each rate the installed simulator runs free at real time with its state at that rate, the
 controller (control_rate the same, both on sim time) steps on its states, and this process sends a
 Twist at 20 Hz; the controller's user + system CPU time over the window (from /proc) divided by the
-window is its share of one core; the achieved rate counts the controller_state messages received.
+window is its share of one core; the achieved rate counts the controller_state stamps received
+(the steps; a step redone with a cmd_vel that came after it repeats its stamp, counted apart).
 Targets: 200 Hz at most 15 % of one core; 1 kHz at least 990 controller_state/s. The step cost is
 WheelController.step alone, without ROS.
 
@@ -150,14 +152,16 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / TICKS_PER_SECOND
 
 
-def node_share(rate: float, seconds: float, clock_period_steps: int = 1) -> tuple[float, float, float]:
-    """(CPU share of one core, controller_state/s, joint_states/s) at ``rate`` beside the free-running simulator.
+def node_share(rate: float, seconds: float, clock_period_steps: int = 1) -> tuple[float, float, float, float]:
+    """(CPU share of one core, steps/s, steps redone/s, joint_states/s) at ``rate`` beside the free-running
+    simulator, the steps counted by the controller_state stamps.
 
     ``clock_period_steps``: the simulator's /clock every that many physics steps (1: every step, its default).
     """
     node = rclpy.create_node(f'controller_cpu_benchmark_{int(rate)}')
     states, joints = [], []
-    node.create_subscription(ControllerState, 'controller_state', states.append, 1000, raw=True)
+    node.create_subscription(ControllerState, 'controller_state', lambda data: states.append(data[4:12]), 1000,
+                             raw=True)  # the CDR of header.stamp: a step redone with a late cmd_vel repeats it
     node.create_subscription(JointState, 'joint_states', joints.append, 1000, raw=True)
     cmd = node.create_publisher(Twist, 'cmd_vel', 10)
     node.create_timer(0.05, lambda: cmd.publish(Twist(linear=Vector3(x=0.2), angular=Vector3(z=0.3))))
@@ -173,8 +177,8 @@ def node_share(rate: float, seconds: float, clock_period_steps: int = 1) -> tupl
             cpu1, wall1, count1, joints1 = cpu_seconds(proc.process.pid), time.monotonic(), len(states), len(joints)
     finally:
         node.destroy_node()
-    window = wall1 - wall0
-    return (cpu1 - cpu0) / window, (count1 - count0) / window, (joints1 - joints0) / window
+    window, steps = wall1 - wall0, len(set(states[count0:count1]))
+    return (cpu1 - cpu0) / window, steps / window, (count1 - count0 - steps) / window, (joints1 - joints0) / window
 
 
 PHYSICS_RATE = next(spec.default for spec in SIMULATOR_PARAMETERS if spec.name == 'physics_rate')  # Hz
@@ -221,10 +225,11 @@ def main() -> None:
         print(f'joint state -> its torque command (lockstep):                 {percentiles(joint_state_latency(node, args.samples))}')
         node.destroy_node()
         for rate, clock_steps in ((200.0, 1), (200.0, PHYSICS_RATE // 200), (1000.0, 1)):
-            share, achieved, fed = node_share(rate, args.seconds, clock_steps)
+            share, achieved, redone, fed = node_share(rate, args.seconds, clock_steps)
             print(f'controller node at {rate:6.0f} Hz beside the simulator (/clock every {clock_steps} physics '
                   f'steps): {100 * share:5.1f} % of one core, {achieved:6.1f} controller_state/s received for '
-                  f'{fed:6.1f} joint_states/s (load average {os.getloadavg()[0]:.1f})')
+                  f'{fed:6.1f} joint_states/s, and {redone:4.1f}/s of steps redone with a cmd_vel '
+                  f'(load average {os.getloadavg()[0]:.1f})')
     finally:
         rclpy.try_shutdown()
     print(f'load average: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores')

@@ -3,8 +3,9 @@
 - the controller killed mid-run: the simulator falls back to zero torque and keeps publishing;
 - the controller stopped (SIGSTOP) for 1.5 s and continued: it resumes without a torque spike
   (the base kept its velocity under the simulator's zero torque, so the tracking error is small);
-- the cmd_vel publisher (a teleop) frozen, then killed: the controller brakes within cmd_vel_timeout
-  plus one period of the last command's stamp (judged on the stamps of controller_state).
+- the cmd_vel publisher (a teleop) falls silent, then is killed: the controller brakes within
+  cmd_vel_timeout plus one period of the last command's stamp (judged on the stamps of
+  controller_state).
 """
 from __future__ import annotations
 
@@ -30,14 +31,16 @@ VX = 0.3
 SETTLED_RATE_ERROR = 0.05  # rad/s per wheel: accelerated to VX and settled (wheel rates 3.75, -7.5, 3.75 rad/s)
 
 TELEOP = """
-import sys, rclpy
+import sys, threading, rclpy
 from geometry_msgs.msg import TwistStamped
 rclpy.init(args=['--ros-args', '-p', 'use_sim_time:=true'])
 node = rclpy.create_node('fault_teleop')
 pub = node.create_publisher(TwistStamped, 'cmd_vel', 10)
+silent = threading.Event()
+threading.Thread(target=lambda: (sys.stdin.readline(), silent.set()), daemon=True).start()
 def tick():
     now = node.get_clock().now()
-    if now.nanoseconds == 0:
+    if now.nanoseconds == 0 or silent.is_set():  # a line on stdin: silent from now on
         return
     msg = TwistStamped()
     msg.header.stamp = now.to_msg()
@@ -140,17 +143,18 @@ def test_teleop_killed_the_controller_brakes_within_the_timeout(test_node, start
     torques, states = Collector(), Collector()
     test_node.create_subscription(WheelTorqueCommand, 'wheel_torque_cmd', torques, 1000)
     test_node.create_subscription(ControllerState, 'controller_state', states, 10000)
-    teleop = subprocess.Popen([sys.executable, '-c', TELEOP], stdout=subprocess.PIPE, text=True,
-                              start_new_session=True)
+    teleop = subprocess.Popen([sys.executable, '-c', TELEOP], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                              text=True, start_new_session=True)
     try:
         wait_for_loop(test_node, torques)
         assert spin_until(test_node, lambda: any(abs(m.command.linear.x - VX) < 1e-9 for m in states.messages), 10.0)
         spin_until(test_node, lambda: False, 1.0)
-        # frozen before it is killed: a reader takes a sample out of its writer's shared memory, so a
-        # writer killed at once can take its last commands with it (the controller braked 0.15 s early)
-        os.killpg(teleop.pid, signal.SIGSTOP)
-        frozen = stamp_of(states.messages[-1])
-        assert spin_until(test_node, lambda: stamp_of(states.messages[-1]) > frozen + CMD_VEL_TIMEOUT + 0.1, 10.0)
+        # silent, alive, before it is killed: a writer killed (or stopped) at once can take its last
+        # commands with it (DDS had not delivered them: the controller braked 0.15 s, once 0.35 s, early)
+        teleop.stdin.write('silent\n')
+        teleop.stdin.flush()
+        silent = stamp_of(states.messages[-1])
+        assert spin_until(test_node, lambda: stamp_of(states.messages[-1]) > silent + CMD_VEL_TIMEOUT + 0.1, 10.0)
     finally:
         os.killpg(teleop.pid, signal.SIGKILL)
         printed = teleop.communicate(timeout=10)[0].split()

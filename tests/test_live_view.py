@@ -25,6 +25,7 @@ yourdfpy = pytest.importorskip('yourdfpy')
 
 from geometry_msgs.msg import TwistStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
+from omnibase_msgs.msg import ControllerState  # noqa: E402
 from omnibase_bag import live_layout  # noqa: E402
 from omnibase_bag.live_layout import layout_topics  # noqa: E402
 from omnibase_bag.live_frames import DerivedFrames  # noqa: E402
@@ -60,11 +61,13 @@ def suite(rclpy_context):
 
 @pytest.fixture
 def driven(suite, test_node):
-    """The test node publishing a turning command and keeping odom and joint_states by stamp."""
+    """The test node publishing a turning command and keeping odom and joint_states by stamp, once the
+    controller steps with the command (the live view's own cmd_vel subscription may match first)."""
     command = test_node.create_publisher(TwistStamped, 'cmd_vel', 10)
-    odometry, joints = Collector(), Collector()
+    odometry, joints, states = Collector(), Collector(), Collector()
     test_node.create_subscription(Odometry, 'odom', odometry, 1000)
     test_node.create_subscription(JointState, 'joint_states', joints, 1000)
+    test_node.create_subscription(ControllerState, 'controller_state', states, 10)
 
     def publish() -> None:
         msg = TwistStamped()
@@ -74,7 +77,7 @@ def driven(suite, test_node):
 
     test_node.create_timer(0.05, publish)
     assert spin_until(test_node, lambda: len(odometry) > 5 and len(joints) > 5 and
-                      command.get_subscription_count() > 0, timeout=30.0)
+                      any(m.command.angular.z > 0.0 for m in states.messages), timeout=30.0)
     return test_node, odometry, joints
 
 

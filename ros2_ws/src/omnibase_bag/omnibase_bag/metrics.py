@@ -5,7 +5,8 @@
   into the chassis frame with the measured yaw);
 - energy balance (Sec. III-D): largest ``|(H - H_0) - (E_supplied - E_dissipated)|`` over the
   run, from the simulator's energy counters (differences from the first sample);
-- Lyapunov function V (Sec. IV): largest increase between consecutive controller samples;
+- Lyapunov function V (Sec. IV): largest increase between consecutive controller samples (of a step
+  redone with a late command, the redone one);
 - per topic: message count, median period, largest gap between log times.
 
 Each comes back as a named result; :class:`RunMetrics` gathers them, and is what ``analyze``
@@ -192,7 +193,9 @@ def lyapunov_increase(controller_state: Series, cmd_vel: Series | None = None) -
     With the commands, also the largest increase while the command held is zero: Sec. IV's
     Omega_r* = 0, where V may rise only by discretisation effects.
     """
-    v, t = controller_state['lyapunov'], controller_state.t
+    stamps = controller_state.stamp_ns
+    last = np.append(stamps[1:] != stamps[:-1], True)  # a step redone with a late command: the redone one
+    v, t, log_t = controller_state['lyapunov'][last], controller_state.t[last], controller_state.log_t[last]
     steps = np.diff(v)
     rising = steps > 0.0
     largest, at_time, at_rest_largest = 0.0, None, None
@@ -200,8 +203,7 @@ def lyapunov_increase(controller_state: Series, cmd_vel: Series | None = None) -
         k = int(np.argmax(steps))
         largest, at_time = float(steps[k]), float(t[k + 1])
     if cmd_vel is not None:
-        valid, command = held_values(controller_state.t if bool(cmd_vel['stamped']) else controller_state.log_t,
-                                     cmd_vel.t, cmd_vel['twist'])
+        valid, command = held_values(t if bool(cmd_vel['stamped']) else log_t, cmd_vel.t, cmd_vel['twist'])
         at_rest = np.zeros(len(v), dtype=bool)
         at_rest[valid] = ~np.any(command != 0.0, axis=1)
         both = at_rest[1:] & at_rest[:-1]

@@ -5,7 +5,8 @@
   simulator applied over that period (``joint_states`` effort at its end), open loop over the whole
   run: the predicted pose and twist at every odometry stamp.
 - :func:`replay_pid` runs the sampled PID law of Sec. IV (:class:`omnibase_model.pid.WheelVelocityPid`)
-  on the recorded wheel-rate references and measured rates: the torque at every controller stamp.
+  on the recorded wheel-rate references and measured rates: the torque at every controller stamp
+  (a step the controller redid with a late command, stamped as the step, redone from the same state).
 
 Both return the largest deviation from the recording, which a reproduction keeps at round-off.
 """
@@ -49,19 +50,26 @@ class PidReplay(NamedTuple):
     max_torque_error: float
 
 
-def _aligned(series: Series, times: NDArray[np.int64], name: str) -> NDArray[np.int64]:
-    """Rows of ``series`` at exactly the stamps ``times`` (ns), the first of equal stamps; BagError if one is missing.
+def _aligned(series: Series, times: NDArray[np.int64], name: str, in_turn: bool = False) -> NDArray[np.int64]:
+    """Rows of ``series`` at exactly the stamps ``times`` (ns); BagError if one is missing.
 
-    (A node may publish a stamp again: the controller repeats an answer, sends zero when it stops.)
+    Of equal stamps the first (a node may publish a stamp again: the controller repeats an answer,
+    sends zero when it stops); ``in_turn``: the n-th time a stamp comes in ``times`` takes its n-th row
+    (the torque of a step, then of the step redone).
     """
-    index: dict[int, int] = {}
+    index: dict[int, list[int]] = {}
     for k, stamp in enumerate(series.stamp_ns):
-        index.setdefault(int(stamp), k)
-    try:
-        return np.array([index[int(stamp)] for stamp in times])
-    except KeyError as error:
-        raise BagError(f'{series.topic} has no sample stamped {int(error.args[0]) * 1e-9:.6f} s '
-                       f'to go with {name}') from None
+        index.setdefault(int(stamp), []).append(k)
+    taken: dict[int, int] = {}
+    rows = []
+    for stamp in times.tolist():
+        turn = taken.get(stamp, 0) if in_turn else 0
+        taken[stamp] = turn + 1
+        candidates = index.get(stamp, ())
+        if turn >= len(candidates):
+            raise BagError(f'{series.topic} has no sample stamped {stamp * 1e-9:.6f} s to go with {name}')
+        rows.append(candidates[turn])
+    return np.array(rows, dtype=np.int64)
 
 
 def replay_model(run: RunSeries, params: BaseParameters, physics_rate: int, publish_rate: int) -> ModelReplay:
@@ -101,12 +109,17 @@ def replay_pid(run: RunSeries, gains: PidGains, torque_limit: float, anti_windup
         raise BagError('the control-law replay needs controller_state, joint_states with velocities and '
                        'wheel_torque_cmd')
     measured_rows = _aligned(joints, state.stamp_ns, CONTROLLER_STATE_TOPIC)
-    command_rows = _aligned(commands, state.stamp_ns, CONTROLLER_STATE_TOPIC)
+    command_rows = _aligned(commands, state.stamp_ns, CONTROLLER_STATE_TOPIC, in_turn=True)
     pid = WheelVelocityPid(gains, torque_limit=torque_limit, anti_windup=anti_windup,
                            derivative_time_constant=derivative_time_constant)
-    torques = []
-    for k in range(len(state)):
-        dt = first_dt if k == 0 else int(state.stamp_ns[k] - state.stamp_ns[k - 1]) * 1e-9
+    torques, stamps = [], state.stamp_ns.tolist()
+    dt, before = first_dt, pid.state
+    for k, stamp in enumerate(stamps):
+        if k and stamp == stamps[k - 1]:  # the step redone with a late command: from the state before it
+            pid.restore(before)
+        else:
+            dt = first_dt if k == 0 else (stamp - stamps[k - 1]) * 1e-9
+            before = pid.state
         result = pid.update(joints['velocity'][measured_rows[k]], state['reference'][k], dt)
         torques.append(result.torque)
     torque = np.array(torques)

@@ -21,6 +21,9 @@ Free running (``lockstep`` false):
   step uses the nominal ``period`` instead of the gap: nothing is integrated over the gap, the
   PID and the limited command continue from where they were (no torque the tracking error does
   not call for);
+- a command accepted between two states redoes the latest step with it (``redo``), at most once per
+  state: the torque reflects a teleop's command one transport after it arrives, not at the next
+  state (half a period later on average);
 - :meth:`poll` (a wall-clock timer) stops the output with one zero torque (``stop``) when no state
   arrived for ``state_timeout`` on the node clock; after the node itself was stopped for longer
   than that (its polls did not run) it waits one more ``state_timeout`` for the states that
@@ -69,6 +72,9 @@ class ControlTiming:
         Wall clock in seconds (``time.monotonic``; a fake one in tests).
     control : callable
         ``control(rates, stamp_ns, dt)`` runs one step for the state stamped ``stamp_ns`` and publishes it.
+    redo : callable
+        Free running: ``redo(rates, stamp_ns)`` runs the latest step again with the commands held
+        now and publishes it.
     stop : callable
         Publishes one zero torque command.
     reset : callable
@@ -85,7 +91,7 @@ class ControlTiming:
 
     def __init__(self, *, lockstep: bool, period: float, state_timeout: float, backlog: int, lockstep_timeout: float,
                  monotonic: Callable[[], float], control: Callable[[Rates, int, float], None],
-                 stop: Callable[[], None], reset: Callable[[], None], repeat: Callable[[], None],
+                 redo: Callable[[Rates, int], None], stop: Callable[[], None], reset: Callable[[], None], repeat: Callable[[], None],
                  missing: Callable[[int], list[str]], warn: Callable[[str | None, str], object],
                  info: Callable[[str], object]) -> None:
         self.lockstep = lockstep
@@ -94,7 +100,7 @@ class ControlTiming:
         self.backlog = backlog
         self.lockstep_timeout = lockstep_timeout
         self._monotonic = monotonic
-        self._control, self._stop, self._reset, self._repeat = control, stop, reset, repeat
+        self._control, self._redo, self._stop, self._reset, self._repeat = control, redo, stop, reset, repeat
         self._missing, self._warn, self._info = missing, warn, info
         self._stamp: int | None = None  # latest state stamp taken (ns)
         self._received_zero = False  # the latest state arrived stamped zero
@@ -104,6 +110,7 @@ class ControlTiming:
         self.output_on = False
         self._fresh = False  # the latest state taken was stamped within state_timeout of the node clock
         self._skipped = 0  # stale states skipped in a row
+        self._latest: tuple[Rates, int] | None = None  # free running: rates and stamp of the step a command may redo
         self._pending: _Pending | None = None
         self._answered: int | None = None
 
@@ -144,7 +151,16 @@ class ControlTiming:
         if not self.output_on:
             self.output_on = True
             self._info('joint_states received: torque output on')
+        self._latest = rates, stamp_ns
         self._control(rates, stamp_ns, self.period if gap is None else gap)
+
+    def on_command(self) -> None:
+        """Free running: a command was accepted; redo the latest step with it (once per state)."""
+        if self._latest is None or not self.output_on:
+            return
+        rates, stamp_ns = self._latest
+        self._latest = None
+        self._redo(rates, stamp_ns)
 
     def poll(self, now_ns: int) -> None:
         """Wall-clock tick: lockstep answers that timed out; free running, the joint-state watchdog."""

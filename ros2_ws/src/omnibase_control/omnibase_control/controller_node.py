@@ -5,7 +5,8 @@ Subscribes ``cmd_vel`` (Twist or TwistStamped: ``cmd_vel_type``), ``joint_states
 of the joint state it answers, and ``controller_state``. The work per period is
 :class:`omnibase_control.wheel_controller.WheelController`; when it steps, and with which dt, is
 :class:`omnibase_control.control_timing.ControlTiming`: once per joint state, dt from the state
-stamps; with ``lockstep: true`` each answer also waits for the odom and the stamped command of its
+stamps; free running, a command that arrives between two states redoes the latest step with it
+(once per state: the torque reflects it one transport later); with ``lockstep: true`` each answer also waits for the odom and the stamped command of its
 time (LOCKSTEP protocol). Command ages (and the stamp given to an unstamped command) are judged
 on the node clock, in lockstep on the stamp of the latest joint state, so that the lockstep loop
 is deterministic whatever the node clock. This class only wires them to topics.
@@ -60,7 +61,7 @@ from .inputs import TWIST, TWIST_STAMPED, JointStateReader, choose_cmd_vel_type,
 from .throttle import Throttle
 from .twist_messages import read_twist, read_twist_stamped
 from .velocity_commands import VelocityCommand
-from .wheel_controller import CommandStatus, WheelController
+from .wheel_controller import CommandStatus, ControlStep, WheelController
 
 __all__ = ['ODOM_MATCHED', 'ControllerNode', 'main']
 
@@ -102,7 +103,7 @@ class ControllerNode(Node):
         self._timing = ControlTiming(
             lockstep=self._lockstep, period=self._period, state_timeout=v['joint_state_timeout'], backlog=_STATE_DEPTH,
             lockstep_timeout=v['lockstep_timeout'], monotonic=time.monotonic, control=self._control,
-            stop=self._stop_output, reset=self._reset, repeat=self._repeat, missing=self._missing_for,
+            redo=self._redo, stop=self._stop_output, reset=self._reset, repeat=self._repeat, missing=self._missing_for,
             warn=self._warn, info=self.get_logger().info)
 
         self._torque_pub = self.create_publisher(WheelTorqueCommand, WHEEL_TORQUE_CMD_TOPIC, STREAM_DEPTH)
@@ -249,6 +250,8 @@ class ControllerNode(Node):
             self._warn(f'cmd_vel {refusal.kind}', f'cmd_vel ignored: {refusal.reason}')
         elif self._lockstep:
             self._timing.try_answer()
+        else:
+            self._timing.on_command()
 
     # ------------------------------------------------------------------ measured state
 
@@ -286,7 +289,15 @@ class ControllerNode(Node):
     # ------------------------------------------------------------------ output
 
     def _control(self, rates: Sequence[float], stamp: int, dt: float) -> None:
-        step = self._core.step(rates, self._now_ns(), self._phi, dt)
+        self._publish(self._core.step(rates, self._now_ns(), self._phi, dt), rates, stamp)
+
+    def _redo(self, rates: Sequence[float], stamp: int) -> None:
+        step = self._core.restep(self._now_ns(), self._phi)
+        if step is not None:
+            self._publish(step, rates, stamp)
+
+    def _publish(self, step: ControlStep, rates: Sequence[float], stamp: int) -> None:
+        """The torque command and controller_state of a step for the joint state at ``stamp``."""
         if step.fault is not None:
             self._warn('control step', f'control step at {stamp * 1e-9:.3f} s: {step.fault}')
         pid = step.pid

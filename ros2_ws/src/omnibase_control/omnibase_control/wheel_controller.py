@@ -183,6 +183,7 @@ class WheelController:
         self._limited: Triple = _ZERO
         self._limiter_frame = CHASSIS_FRAME
         self._previous_v: float | None = None
+        self._redo: tuple[object, ArrayLike, float] | None = None  # state before the latest step, its rates and dt
 
     @property
     def gains(self) -> PidGains:
@@ -213,10 +214,12 @@ class WheelController:
         """Change the gains bumplessly (the PID rescales its integral, see ``WheelVelocityPid.set_gains``)."""
         self._pid.set_gains(gains)
         self._previous_v = None  # V changes with K_I, K_D: no rate across the change
+        self._redo = None
 
     def set_torque_limit(self, torque_limit: float) -> None:
         """Change the torque saturation (N m); the PID state is kept (the integral within the new bound)."""
         self._pid.set_torque_limit(torque_limit)
+        self._redo = None
 
     def set_max_joint_rate(self, max_joint_rate: float) -> None:
         """Change the largest measured wheel rate believed (rad/s, finite, > 0)."""
@@ -232,6 +235,7 @@ class WheelController:
         self._limited = _ZERO
         self._limiter_frame = CHASSIS_FRAME
         self._previous_v = None
+        self._redo = None
 
     def clear_commands(self) -> None:
         """Forget every command received."""
@@ -298,6 +302,7 @@ class WheelController:
         """
         if phi is not None and not (isinstance(phi, (int, float)) and math.isfinite(phi)):
             phi = None
+        self._redo = (self._saved_state(), measured_rates, dt)
         measured, dt, fault = self._inputs(measured_rates, dt)
         if fault is not None:
             self._pid.forget_previous_sample()
@@ -319,6 +324,27 @@ class WheelController:
         rate = 0.0 if self._previous_v is None else (v - self._previous_v) / dt
         self._previous_v = v
         return ControlStep(command, reference, output, v, rate, status, factor)
+
+    def restep(self, now_ns: int, phi: float | None) -> ControlStep | None:
+        """The latest step again, from the state before it and with the commands held at ``now_ns``.
+
+        A command that arrived after a step acts at once (on that step's measurement and dt) instead
+        of one period later. None when there is no step to redo: none yet, or a reset, a gain or a
+        torque-limit change since.
+        """
+        if self._redo is None:
+            return None
+        state, measured_rates, dt = self._redo
+        self._restore(state)
+        return self.step(measured_rates, now_ns, phi, dt)
+
+    def _saved_state(self) -> tuple:
+        """What a step changes: the PID state, the limited command and its frame, the previous V."""
+        return self._pid.state, self._limited, self._limiter_frame, self._previous_v
+
+    def _restore(self, state: tuple) -> None:
+        pid, self._limited, self._limiter_frame, self._previous_v = state
+        self._pid.restore(pid)
 
     def _zero_step(self, now_ns: int, phi: float | None, fault: str) -> ControlStep:
         """Zero torque and no reference for this step, with the reason."""
@@ -379,6 +405,14 @@ class ReferenceWheelController(WheelController):
         """Forget the PID state, the limited command and the previous V."""
         super().reset()
         self._limiter.reset()
+
+    def _saved_state(self) -> tuple:
+        return super()._saved_state(), self._limiter.output
+
+    def _restore(self, state: tuple) -> None:
+        base, limited = state
+        super()._restore(base)
+        self._limiter.reset(limited)
 
     def _reference(self, frame: str, target: Triple, phi: float | None, dt: float) -> tuple[Array, Array, float]:
         if frame != self._limiter_frame and phi is not None:

@@ -27,12 +27,13 @@ class Harness:
     def __init__(self, lockstep: bool = False, lockstep_timeout: float = 2.0) -> None:
         self.wall = 100.0
         self.steps: list[tuple[int, float]] = []  # (stamp, dt)
+        self.redos: list[int] = []  # stamps of the steps redone
         self.events: list[str] = []
         self.missing: list[str] = []
         self.timing = ControlTiming(
             lockstep=lockstep, period=PERIOD, state_timeout=TIMEOUT, backlog=3, lockstep_timeout=lockstep_timeout,
             monotonic=lambda: self.wall, control=lambda rates, stamp, dt: self.steps.append((stamp, dt)),
-            stop=lambda: self.events.append('stop'), reset=lambda: self.events.append('reset'),
+            redo=lambda rates, stamp: self.redos.append(stamp), stop=lambda: self.events.append('stop'), reset=lambda: self.events.append('reset'),
             repeat=lambda: self.events.append('repeat'), missing=lambda stamp: list(self.missing),
             warn=lambda key, text: self.events.append(f'warn {text}'), info=lambda text: self.events.append(f'info {text}'))
 
@@ -68,6 +69,30 @@ def test_duplicates_are_ignored_and_time_going_back_resets() -> None:
     assert len(h.steps) == 2
     h.state(3)
     assert 'reset' in h.events and h.dts()[-1] == PERIOD and len(h.steps) == 3
+
+
+def test_a_command_between_states_redoes_the_latest_step_once() -> None:
+    h = Harness()
+    h.timing.on_command()  # no state yet: nothing to redo
+    h.state(5)
+    h.timing.on_command()
+    h.timing.on_command()  # a second command before the next state waits for it
+    assert h.redos == [5 * MS]
+    h.state(10)
+    h.timing.on_command()
+    assert h.redos == [5 * MS, 10 * MS] and len(h.steps) == 2
+    h.wall += 1.0
+    h.timing.poll(round(1010 * MS))  # no state for 1 s: the output stops
+    assert h.events.count('stop') == 1 and not h.timing.output_on
+    h.timing.on_command()
+    assert len(h.redos) == 2
+
+
+def test_lockstep_never_redoes_a_step() -> None:
+    h = Harness(lockstep=True)
+    h.state(5)
+    h.timing.on_command()
+    assert h.redos == [] and len(h.steps) == 1
 
 
 def test_a_gap_is_not_integrated_over() -> None:
@@ -204,7 +229,7 @@ def _closed_loop(params, settings, delivery_delay) -> np.ndarray:
     timing = ControlTiming(lockstep=False, period=PERIOD, state_timeout=TIMEOUT, backlog=10, lockstep_timeout=2.0,
                            monotonic=lambda: 0.0, control=lambda rates, stamp, dt: answers.append(
                                controller.step(rates, stamp, state[2], dt).pid.torque),
-                           stop=lambda: None, reset=controller.reset, repeat=lambda: None,
+                           redo=lambda rates, stamp: None, stop=lambda: None, reset=controller.reset, repeat=lambda: None,
                            missing=lambda stamp: [], warn=lambda key, text: None, info=lambda text: None)
     integrator = MidpointIntegrator(params, 0.001)
     state = [0.0] * 9

@@ -249,7 +249,57 @@ def test_float_step_equals_the_numpy_reference_bit_for_bit(params, seed: int) ->
         assert a.lyapunov == pytest.approx(b.lyapunov, rel=1e-12, abs=1e-300)
         assert a.lyapunov_rate == pytest.approx(b.lyapunov_rate, rel=1e-9, abs=1e-9 * max(1.0, abs(b.lyapunov)))
         saturated += any(a.pid.saturated)
+        if rng.random() < 0.1:  # a command that came late: the step redone with it
+            late = VelocityCommand(now, 'base_link', tuple(rng.normal(size=3).tolist()))
+            assert fast.submit(late, now) == reference.submit(late, now)
+            a, b = fast.restep(now, pose), reference.restep(now, pose)
+            assert (a is None) == (b is None)
+            if a is not None:
+                assert _bits(a.reference) == _bits(b.reference) and _bits(a.pid.torque) == _bits(b.pid.torque), k
     assert saturated > 20
+
+
+@pytest.mark.parametrize('seed', range(4))
+def test_a_restep_gives_the_step_that_had_the_late_command_in_hand(params, seed: int) -> None:
+    """A controller that steps, then takes a command and redoes the step, outputs bit for bit what one
+    given the command before that step outputs, and the two go on alike; nothing to redo before the first
+    step, after a reset, a gain or a torque-limit change."""
+    rng = np.random.default_rng(300 + seed)
+    settings = _random_settings(rng)
+    late, in_hand = WheelController(params, **settings), WheelController(params, **settings)
+    assert late.restep(0, 0.0) is None
+    now, phi, redone = 0, 0.2, 0
+    for k in range(300):
+        dt = float(rng.choice([0.005, 0.005, 0.0042, 0.3]))
+        now += round(dt * 1e9)
+        phi += 0.05
+        measured = tuple((rng.normal(size=3) * 3.0).tolist())
+        arrival = now + 1_000_000  # a millisecond after the state
+        command = None
+        if rng.random() < 0.4:
+            command = VelocityCommand(arrival, str(rng.choice(['base_link', 'odom'])),
+                                      tuple((rng.normal(size=3) * 0.5).tolist()))
+        first = late.step(measured, now, phi, dt)
+        if command is None:
+            expected = in_hand.step(measured, now, phi, dt)
+            assert _bits(first.pid.torque) == _bits(expected.pid.torque), k
+            continue
+        assert late.submit(command, arrival) is None and in_hand.submit(command, arrival) is None
+        again, expected = late.restep(arrival, phi), in_hand.step(measured, arrival, phi, dt)
+        redone += 1
+        assert again.status is expected.status and _bits(again.reference) == _bits(expected.reference), k
+        for name, x, y in zip(again.pid._fields, again.pid, expected.pid):
+            assert _bits(x) == _bits(y), (name, k)
+        assert (again.lyapunov, again.lyapunov_rate) == (expected.lyapunov, expected.lyapunov_rate)
+    assert redone > 80
+    late.set_gains(settings['gains'])
+    assert late.restep(now, phi) is None
+    late.step((0.0, 0.0, 0.0), now, phi, 0.005)
+    late.set_torque_limit(1.0)
+    assert late.restep(now, phi) is None
+    late.step((0.0, 0.0, 0.0), now, phi, 0.005)
+    late.reset()
+    assert late.restep(now, phi) is None
 
 
 # ------------------------------------------------------------------ state that cannot be poisoned

@@ -45,6 +45,7 @@ __all__ = [
     'MAX_GAINS',
     'PidGains',
     'PidOutput',
+    'PidState',
     'ScalarWheelVelocityPid',
     'WheelVelocityPid',
     'closed_loop_derivative',
@@ -56,6 +57,8 @@ __all__ = [
 
 Array = NDArray[np.float64]
 Triple = tuple[float, float, float]
+PidState = tuple[Triple, Triple, Triple | None]
+"""The sampled PID's state: integral, filtered derivative, previous measurement (None before the first)."""
 
 
 MAX_GAINS: dict[str, float] = {'kp': 1.0e3, 'ki': 1.0e5, 'kd': 10.0}
@@ -204,6 +207,15 @@ class _SampledPid:
         self._integral: Triple = (0.0, 0.0, 0.0)
         self._derivative: Triple = (0.0, 0.0, 0.0)
         self._previous: Triple | None = None
+
+    @property
+    def state(self) -> PidState:
+        """(integral, derivative, previous measurement): what :meth:`restore` puts back."""
+        return self._integral, self._derivative, self._previous
+
+    def restore(self, state: PidState) -> None:
+        """Put back a :attr:`state` taken under the current gains and limit (an update to redo)."""
+        self._integral, self._derivative, self._previous = state
 
     def forget_previous_sample(self) -> None:
         """Drop the previous measurement: the next update's difference quotient is 0 (as at the first
