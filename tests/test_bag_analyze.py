@@ -206,3 +206,26 @@ def test_fixed_frame_commands_are_compared_in_the_chassis_frame(tmp_path: Path) 
         assert metrics['velocity_tracking'][f'rms_{axis}'] == pytest.approx(0.0, abs=1e-12)
     assert metrics['lyapunov']['max_increase'] == pytest.approx(0.5)
     assert metrics['lyapunov']['max_increase_zero_command'] == pytest.approx(V_JUMP)
+
+
+def test_until_takes_the_samples_stamped_up_to_it_and_keeps_the_bag_counts(tmp_path: Path) -> None:
+    from omnibase_bag.analyze import analyze
+    _write_run(tmp_path / 'run', ALL)
+    after_jump = analyze(tmp_path / 'run', tmp_path / 'after', until_ns=_ns(150))
+    assert after_jump.velocity_tracking.samples == 151
+    assert after_jump.lyapunov.increases == 1 and after_jump.lyapunov.at_time == pytest.approx(_ns(123) * 1e-9)
+    assert after_jump.energy_balance.max_abs_reported_residual == pytest.approx(RESIDUAL_STEP * 150)
+    assert after_jump.topics['/robot/odom'].count == N  # the bag's own counts
+    before_jump = analyze(tmp_path / 'run', tmp_path / 'before', until_ns=_ns(100))
+    assert before_jump.lyapunov.increases == 0 and before_jump.velocity_tracking.samples == 101
+    nothing = analyze(tmp_path / 'run', tmp_path / 'nothing', until_ns=_ns(0) - 1)
+    assert set(nothing.missing_topics) == ALL - {'chatter'} and nothing.velocity_tracking is None
+
+
+@pytest.mark.parametrize('value', ['nan', '-1', 'inf', '1e308', 'six', ''])
+def test_until_refuses_what_is_not_a_stamp(tmp_path: Path, value: str, capsys) -> None:
+    from omnibase_bag.analyze import main
+    with pytest.raises(SystemExit) as exit_status:
+        main([str(tmp_path / 'missing'), '--until', value])
+    assert exit_status.value.code == 2
+    assert 'is not a stamp in seconds in [0, 1e9]' in capsys.readouterr().err

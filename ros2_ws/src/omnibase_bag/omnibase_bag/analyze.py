@@ -1,9 +1,11 @@
-"""``ros2 run omnibase_bag analyze BAG [-o DIR]``: figures (PNG) and metrics (JSON) of a run.
+"""``ros2 run omnibase_bag analyze BAG [-o DIR] [--until S]``: figures (PNG) and metrics (JSON) of a run.
 
 Figures: path in the plane, commanded against measured velocity, wheel torques, H with the
 supplied energy, V, rolling forces.  Metrics (``metrics.json``): velocity tracking RMS, energy
 balance residual, largest increase of V, message counts and gaps per topic, and the contract
 topics the bag lacks (their figures and metrics are skipped, and the command says so).
+``--until S`` takes the samples stamped at or before S seconds only (a scenario's end, when the
+nodes ran on after it); the message counts and gaps stay those of the whole bag.
 A file that is not a readable ROS 2 bag ends the command with one line and exit status 1.
 """
 from __future__ import annotations
@@ -35,10 +37,14 @@ def run_metrics(run: RunSeries, log_times: dict[str, list[int]]) -> RunMetrics:
                       topics=topic_timing(log_times), missing_topics=tuple(run.missing))
 
 
-def analyze(bag_path: str | Path, output: str | Path, namespace: str | None = None) -> RunMetrics:
-    """Write the figures and ``metrics.json`` of a bag into ``output``; return the metrics."""
+def analyze(bag_path: str | Path, output: str | Path, namespace: str | None = None,
+            until_ns: int | None = None) -> RunMetrics:
+    """Write the figures and ``metrics.json`` of a bag into ``output``; return the metrics (of the
+    samples stamped at or before ``until_ns``, if given)."""
     bag = BagReader(bag_path)
     run = read_series(bag, namespace)
+    if until_ns is not None:
+        run = run.until(until_ns)
     log_times: dict[str, list[int]] = {name: [] for name in bag.topics}
     for message in bag.messages():
         log_times[message.topic].append(message.log_time)
@@ -53,6 +59,17 @@ def analyze(bag_path: str | Path, output: str | Path, namespace: str | None = No
     return metrics
 
 
+def _stamp_seconds(text: str) -> int:
+    """A stamp in seconds (a number in [0, 1e9]), as integer nanoseconds."""
+    try:
+        seconds = float(text)
+    except ValueError:
+        seconds = float('nan')
+    if not 0.0 <= seconds <= 1e9:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a stamp in seconds in [0, 1e9]')
+    return round(seconds * 1e9)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``ros2 run omnibase_bag analyze``."""
     parser = argparse.ArgumentParser(prog='analyze', description=__doc__.splitlines()[0])
@@ -60,10 +77,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('-o', '--output', help='directory for the PNG files and metrics.json '
                         '(default: <bag name>_analysis in the working directory)')
     parser.add_argument('--namespace', help='namespace of the robot to analyse when the bag has several')
+    parser.add_argument('--until', type=_stamp_seconds, metavar='S',
+                        help='only the samples stamped at or before S seconds')
     args = parser.parse_args(argv)
     output = args.output or f'{Path(args.bag).resolve().name}_analysis'
     try:
-        metrics = analyze(args.bag, output, args.namespace)
+        metrics = analyze(args.bag, output, args.namespace, args.until)
     except BagError as error:
         print(f'analyze: {error}', file=sys.stderr)
         return 1

@@ -57,6 +57,12 @@ class Series:
     def __len__(self) -> int:
         return len(self.t)
 
+    def until(self, stamp_ns: int) -> Series:
+        """The samples stamped at or before ``stamp_ns``."""
+        keep = self.stamp_ns <= stamp_ns
+        values = {name: value[keep] if np.ndim(value) else value for name, value in self.values.items()}
+        return Series(self.topic, self.t[keep], self.log_t[keep], self.stamp_ns[keep], values)
+
 
 @dataclass(frozen=True)
 class RunSeries:
@@ -67,6 +73,13 @@ class RunSeries:
 
     def get(self, name: str) -> Series | None:
         return self.series.get(name)
+
+    def until(self, stamp_ns: int) -> RunSeries:
+        """The run up to ``stamp_ns``: each series' samples stamped at or before it (a series left
+        without samples counts as missing)."""
+        kept = {name: series.until(stamp_ns) for name, series in self.series.items()}
+        series = {name: part for name, part in kept.items() if len(part)}
+        return RunSeries(series, tuple(name for name in CONTRACT_TOPICS if name not in series))
 
 
 def find_topics(topics: Mapping[str, TopicSummary], namespace: str | None = None) -> dict[str, str]:

@@ -3,7 +3,8 @@
 Runs the simulator, the controller, the scenario player and the recorder in lockstep (so the run
 is repeatable bit for bit and goes as fast as the machine allows), by default as nodes sharing one
 process (``suite``), with ``--processes`` one process each; waits for the scenario to end, stops
-every node cleanly, analyses the bag, and prints a short summary with the run's speed (sim seconds
+every node cleanly, analyses the bag up to the scenario's end (separate processes run on
+until they are stopped), and prints a short summary with the run's speed (sim seconds
 over wall seconds of the scenario).  With ``--real-time`` the nodes run free instead, the
 simulator paced at real time, as with a teleop.  Everything lands in one run folder: the bag, the
 figures, ``metrics.json``, the nodes' parameter file and their logs.  The nodes run on a ROS domain
@@ -97,8 +98,9 @@ def orchestrator() -> Iterator[Node]:
         rclpy.try_shutdown()
 
 
-def drive(args: argparse.Namespace, scenario_file: Path, folder: Path) -> float:
-    """Run the nodes until the scenario has ended; the wall seconds of the scenario."""
+def drive(args: argparse.Namespace, scenario_file: Path, folder: Path) -> tuple[float, str]:
+    """Run the nodes until the scenario has ended; the wall seconds of the scenario and the clock
+    time (s) it ended at."""
     # In lockstep the controller takes dt from the state stamps and the player ticks on /clock at
     # control-period times: neither needs sim time, nor a /clock between state messages (a
     # simulator without clock_period_steps ignores it and publishes every step's).
@@ -111,14 +113,16 @@ def drive(args: argparse.Namespace, scenario_file: Path, folder: Path) -> float:
                                                one_process=not args.processes, executor=args.executor) as run:
         run.wait_until_connected(node)
         run.resume(node)
-        wall = run.wait_until_done(node, args.timeout)
+        ended = run.wait_until_done(node, args.timeout)
         run.stop()
-    return wall
+    return ended
 
 
-def analyse(folder: Path) -> RunMetrics:
-    """Run ``analyze`` on the run's bag; its metrics."""
-    with NodeProcess('omnibase_bag', 'analyze', args=[str(folder / 'bag'), '-o', str(folder / 'analysis')],
+def analyse(folder: Path, until: str) -> RunMetrics:
+    """Run ``analyze`` on the run's bag up to the clock time ``until`` (s; the nodes of separate
+    processes run on until they are stopped); its metrics."""
+    with NodeProcess('omnibase_bag', 'analyze', args=[str(folder / 'bag'), '-o', str(folder / 'analysis'),
+                                                      '--until', until],
                      log_path=folder / 'logs' / 'analyze.log') as analysis:
         if analysis.wait(ANALYSIS_TIMEOUT) != 0:
             raise RuntimeError(f'the analysis failed: {analysis.output().strip()[-2000:]}')
@@ -199,8 +203,8 @@ def main(argv: list[str] | None = None) -> int:
         folder = new_folder(args.output or Path('runs') / f'{datetime.now():%Y%m%d-%H%M%S}-{scenario.name}',
                             'output folder')
         os.environ['ROS_LOG_DIR'] = str(folder / 'logs')
-        wall = drive(args, scenario_file, folder)
-        run = DemoRun(scenario, folder, not args.real_time, not args.processes, wall, analyse(folder))
+        wall, ended = drive(args, scenario_file, folder)
+        run = DemoRun(scenario, folder, not args.real_time, not args.processes, wall, analyse(folder, ended))
     except (ScenarioError, OSError, RuntimeError, TimeoutError) as error:
         print(f'omnibase demo: {error}', file=sys.stderr)
         return 1

@@ -23,7 +23,7 @@ from std_srvs.srv import Trigger
 
 from omnibase_control.controller_node import ODOM_MATCHED
 from omnibase_control.scenario import Scenario, load_scenario, resolve_scenario
-from omnibase_control.scenario_player import CLOCK_FOUND
+from omnibase_control.scenario_player import CLOCK_FOUND, SCENARIO_DONE
 from omnibase_ros.contract import (CLOCK_TOPIC, CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, ENERGY_TOPIC,
                                    JOINT_STATES_TOPIC, ODOM_TOPIC, ROLLING_FORCES_TOPIC, WHEEL_TORQUE_CMD_TOPIC)
 from omnibase_ros.processes import NodeProcess
@@ -49,9 +49,6 @@ MultiThreadedExecutor.  rclpy.experimental.EventsExecutor is not offered: it ref
 guard conditions (the simulator's shutdown trigger), and with a timer in their place it took the
 messages of the recorder's polled subscriptions (403 of 6001 /clock recorded) and changed the
 lockstep run."""
-
-SCENARIO_DONE = ' done at clock time '
-"""Part of the scenario player's log line when its scenario has ended."""
 
 STARTUP_TIMEOUT = 60.0  # s of wall time for the nodes to come up and connect
 _CALL_TIMEOUT = 5.0  # s for one service call
@@ -222,15 +219,19 @@ class ClosedLoopRun:
             node.destroy_client(client)
         self._resumed_at = time.monotonic()
 
-    def wait_until_done(self, node: Node, timeout: float) -> float:
-        """Wait until the scenario player is done; the wall seconds since the resume."""
+    def wait_until_done(self, node: Node, timeout: float) -> tuple[float, str]:
+        """Wait until the scenario player is done; the wall seconds since the resume, and the clock
+        time (s, as the player logged it) the scenario ended at."""
         player = self.player
         self._wait(node, lambda: SCENARIO_DONE in player.output() or not player.running(), timeout,
                    'the scenario to end')
         wall = time.monotonic() - self._resumed_at
         if player.wait(STARTUP_TIMEOUT) != 0:
             raise RuntimeError(f'the scenario player failed:\n{player.output()[-2000:]}')
-        return wall
+        output = player.output()
+        if SCENARIO_DONE not in output:
+            raise RuntimeError(f'the scenario player ended before its scenario did:\n{output[-2000:]}')
+        return wall, output.split(SCENARIO_DONE, 1)[1].split()[0]
 
     def stop(self) -> None:
         """Stop every process still running, in the order of :data:`EXECUTABLES`."""

@@ -48,6 +48,9 @@ _FINAL_ACK_WAIT = 0.25  # s, wall
 CLOCK_FOUND = 'lockstep: /clock publisher found'
 """The log line once /clock is matched (lockstep): no tick is missed from then on."""
 
+SCENARIO_DONE = ' done at clock time '
+"""In the log line once the scenario has ended, before that clock time (s, 3 decimals)."""
+
 PLAYER_PARAMETERS = (
     ParameterSpec('scenario', str, '', 'scenario file (.yaml) or shipped name: square, strafe_spin, circle',
                   read_only=True, check=lambda value: None if value else 'required: a file or a shipped name'),
@@ -185,7 +188,7 @@ class ScenarioPlayer(Node):
         if self._done:
             return
         self._done = True
-        self.get_logger().info(f"scenario '{self._scenario.name}' done at clock time {t * 1e-9:.3f} s")
+        self.get_logger().info(f"scenario '{self._scenario.name}'{SCENARIO_DONE}{t * 1e-9:.3f} s")
         if self._exit_when_done:
             # Time for the last command to arrive, well inside a lockstep timeout: in lockstep
             # the controller waits for the next stamped command until this publisher is gone.
