@@ -91,7 +91,8 @@ class ControlTiming:
 
     def __init__(self, *, lockstep: bool, period: float, state_timeout: float, backlog: int, lockstep_timeout: float,
                  monotonic: Callable[[], float], control: Callable[[Rates, int, float], None],
-                 redo: Callable[[Rates, int], None], stop: Callable[[], None], reset: Callable[[], None], repeat: Callable[[], None],
+                 redo: Callable[[Rates, int], None], stop: Callable[[], None], reset: Callable[[], None],
+                 repeat: Callable[[], None],
                  missing: Callable[[int], list[str]], warn: Callable[[str | None, str], object],
                  info: Callable[[str], object]) -> None:
         self.lockstep = lockstep

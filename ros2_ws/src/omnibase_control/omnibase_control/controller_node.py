@@ -6,10 +6,11 @@ of the joint state it answers, and ``controller_state``. The work per period is
 :class:`omnibase_control.wheel_controller.WheelController`; when it steps, and with which dt, is
 :class:`omnibase_control.control_timing.ControlTiming`: once per joint state, dt from the state
 stamps; free running, a command that arrives between two states redoes the latest step with it
-(once per state: the torque reflects it one transport later); with ``lockstep: true`` each answer also waits for the odom and the stamped command of its
-time (LOCKSTEP protocol). Command ages (and the stamp given to an unstamped command) are judged
-on the node clock, in lockstep on the stamp of the latest joint state, so that the lockstep loop
-is deterministic whatever the node clock. This class only wires them to topics.
+(once per state: the torque reflects it one transport later); with ``lockstep: true`` each answer
+also waits for the odom and the stamped command of its time (LOCKSTEP protocol). Command ages
+(and the stamp given to an unstamped command) are judged on the node clock, in lockstep on the
+stamp of the latest joint state, so that the lockstep loop is deterministic whatever the node
+clock. This class only wires them to topics.
 
 joint_states, odom and cmd_vel are read, wheel_torque_cmd and controller_state written, as CDR
 bytes (:mod:`omnibase_control.controller_messages`, :mod:`omnibase_control.twist_messages`). Free running, the stale backlog of joint states
@@ -103,8 +104,8 @@ class ControllerNode(Node):
         self._timing = ControlTiming(
             lockstep=self._lockstep, period=self._period, state_timeout=v['joint_state_timeout'], backlog=_STATE_DEPTH,
             lockstep_timeout=v['lockstep_timeout'], monotonic=time.monotonic, control=self._control,
-            redo=self._redo, stop=self._stop_output, reset=self._reset, repeat=self._repeat, missing=self._missing_for,
-            warn=self._warn, info=self.get_logger().info)
+            redo=self._redo, stop=self._stop_output, reset=self._reset, repeat=self._repeat,
+            missing=self._missing_for, warn=self._warn, info=self.get_logger().info)
 
         self._torque_pub = self.create_publisher(WheelTorqueCommand, WHEEL_TORQUE_CMD_TOPIC, STREAM_DEPTH)
         self._state_pub = self.create_publisher(ControllerState, CONTROLLER_STATE_TOPIC, STREAM_DEPTH)

@@ -33,7 +33,8 @@ class Harness:
         self.timing = ControlTiming(
             lockstep=lockstep, period=PERIOD, state_timeout=TIMEOUT, backlog=3, lockstep_timeout=lockstep_timeout,
             monotonic=lambda: self.wall, control=lambda rates, stamp, dt: self.steps.append((stamp, dt)),
-            redo=lambda rates, stamp: self.redos.append(stamp), stop=lambda: self.events.append('stop'), reset=lambda: self.events.append('reset'),
+            redo=lambda rates, stamp: self.redos.append(stamp),
+            stop=lambda: self.events.append('stop'), reset=lambda: self.events.append('reset'),
             repeat=lambda: self.events.append('repeat'), missing=lambda stamp: list(self.missing),
             warn=lambda key, text: self.events.append(f'warn {text}'), info=lambda text: self.events.append(f'info {text}'))
 
