@@ -84,7 +84,7 @@ def main() -> None:
                 folder = Path(scratch) / f'{round_index}-{name.replace(" ", "_").replace(",", "")}'
                 folder.mkdir()
                 os.environ['ROS_LOG_DIR'] = str(folder / 'logs')
-                wall = demo.drive(demo.parse_arguments(['--scenario', str(scenario_file), *flags]), scenario_file,
+                wall, _ = demo.drive(demo.parse_arguments(['--scenario', str(scenario_file), *flags]), scenario_file,
                                   folder)
                 speeds[name].append(scenario.duration / wall)
                 print(f'round {round_index + 1}: {name}: {scenario.duration / wall:.2f}x real time '
