@@ -108,7 +108,13 @@ def test_timeout_brakes_and_nan_inf_are_ignored(test_node, controller, lockstep_
     stamp = lambda m: m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec  # noqa: E731
     held = [stamp(m) for m in states if m.command.linear.x == pytest.approx(0.3, abs=1e-12)]
     braking = next(m for m in states if stamp(m) > held[0] and m.command.linear.x < 0.3 - 1e-12)
-    assert max(held) == pytest.approx(0.5) and stamp(braking) == pytest.approx(0.505)  # age > 0.5 s
+    # The Twist is stamped with the latest joint state's stamp when it arrives (0 before the first),
+    # a period before the first step that uses it (DDS may deliver it some periods after t = 0 under
+    # load), and held while its age is at most cmd_vel_timeout.
+    first_use = next(stamp(m) for m in states if m.command.linear.x > 0.0)
+    given = max(0.0, first_use - 0.005)
+    assert given < 0.1
+    assert max(held) == pytest.approx(given + 0.5) and stamp(braking) == pytest.approx(given + 0.505)  # age > 0.5 s
     assert braking.command.linear.x == pytest.approx(0.3 - 2.0 * 0.005)  # at max_linear_acceleration
     assert not any(states[-1].reference)
     assert np.max(np.abs(plant.twist())) < 1e-3  # braked to rest
