@@ -9,7 +9,8 @@ the load average. Default gains and limits of the controller node; three cases:
 - ``chassis, ramp``: a new command every period, so the acceleration limiter always acts;
 - ``odom, spinning``: a fixed-frame command while the chassis turns (G(q)^T with a new yaw each step).
 
-The two forms' torques are compared bit for bit first, so the figures are for the same computation.
+The two forms' torques are compared first (within 1e-9 relative: the same law, rounded in other orders), so
+the figures are for the same computation.
 
 Run: ``source env.sh && python3 benchmarks/control_step.py [--repeats N]``.
 """
@@ -23,10 +24,12 @@ from collections.abc import Callable
 
 import numpy as np
 
+from omnibase_bag.platform_info import describe_platform
 from omnibase_control.velocity_commands import VelocityCommand
 from omnibase_control.controller_parameters import CONTROLLER_PARAMETERS, command_limits, pid_gains
 from omnibase_control.wheel_controller import ReferenceWheelController, WheelController
 from omnibase_model.base_parameters import BaseParameters
+from omnibase_model.trigonometry import heading
 
 PERIOD_NS = 5_000_000  # 200 Hz, the node's default control rate
 Case = Callable[[int], tuple[VelocityCommand, float]]
@@ -62,7 +65,7 @@ def _run(controller: WheelController, case: Case, start: int, steps: int) -> lis
     for k in range(start, start + steps):
         command, phi = case(k)
         controller.submit(command, command.stamp_ns)
-        torques.append(controller.step(rates, command.stamp_ns, phi, 0.005).pid.torque)
+        torques.append(controller.step(rates, command.stamp_ns, heading(phi), 0.005).pid.torque)
     return torques
 
 
@@ -85,12 +88,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--repeats', type=int, default=7, help='timed repeats per form and case (median)')
     args = parser.parse_args()
-    print(f'one control step (submit + step, no ROS), median of {args.repeats}; '
+    print(f'one control step (submit + step, no ROS), median of {args.repeats}; CPU {describe_platform()["cpu"]}, '
           f'load average {" ".join(f"{x:.2f}" for x in os.getloadavg())} on {os.cpu_count()} cores')
     for name, case in CASES.items():
         fast = _run(_controller(WheelController), case, 0, 1000)
         reference = _run(_controller(ReferenceWheelController), case, 0, 1000)
-        assert np.array(fast).tobytes() == np.array(reference).tobytes(), f'{name}: the two forms differ'
+        np.testing.assert_allclose(np.array(fast), np.array(reference), rtol=1e-9, atol=1e-12,
+                                   err_msg=f'{name}: the two forms differ')
         (cpu_fast, wall_fast) = seconds_per_step(WheelController, case, 5000, args.repeats)
         (cpu_reference, wall_reference) = seconds_per_step(ReferenceWheelController, case, 300, args.repeats)
         print(f'  {name:15s}: float form {1e6 * cpu_fast:6.1f} us CPU ({1e6 * wall_fast:6.1f} wall), numpy '

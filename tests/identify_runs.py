@@ -23,7 +23,7 @@ from omnibase_control.velocity_commands import VelocityCommand
 from omnibase_control.controller_parameters import CONTROLLER_PARAMETERS, command_limits, pid_gains
 from omnibase_control.scenario import Scenario
 from omnibase_control.wheel_controller import WheelController
-from omnibase_model import BaseParameters
+from omnibase_model import BaseParameters, heading
 from omnibase_model.kinematics import wheel_rates_to_chassis
 from omnibase_sim.messages import StateMessages
 from omnibase_sim.simulation import NS_PER_S, Simulation, Snapshot
@@ -51,7 +51,7 @@ def closed_loop(params: BaseParameters, scenario: Scenario, tail: float = 0.5) -
         velocity = segment.velocity if segment else (0.0, 0.0, 0.0)
         frame = segment.frame if segment else 'base_link'
         controller.submit(VelocityCommand(snap.time_ns, frame, velocity), snap.time_ns)
-        torque = controller.step(snap.observed.wheel_rates, snap.time_ns, snap.pose[2], dt).pid.torque
+        torque = controller.step(snap.observed.wheel_rates, snap.time_ns, heading(snap.pose[2]), dt).pid.torque
         commands.append((snap.time_ns, list(torque)))
         sim.command(list(torque))
         sim.latch()

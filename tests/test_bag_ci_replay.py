@@ -10,21 +10,20 @@ scenario player in lockstep), with the nodes' parameters in ``run_parameters.yam
     holds to 1e-9 J, H equals the model's kinetic energy of the recorded twist, the wheel rates are
     E eta (perfect rolling), and V falls over the final stop.
 (b) A fresh simulator and controller in lockstep, driven by the recorded cmd_vel through
-    ``replay`` in lockstep, publish odometry equal bit for bit (every float's bits, the frames, the
-    stamp) to the recorded one, up to one control period after the last recorded command.
+    ``replay`` in lockstep, publish odometry, joint states, energy, rolling forces, torques and
+    controller states equal bit for bit (every field, every float's bits) to the recorded ones, up to
+    one control period after the last recorded command (``verify_bag``'s live check).
     (Serialized bytes are not compared: CDR padding bytes are not initialised.)
+Both run again under every CPU setting this machine can emulate in ``test_cpu_independence.py``.
 """
 from __future__ import annotations
 
-import itertools
-import os
-import struct
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from ros_harness import NodeProcess, call_until_answered, executable, spin_until
+from ros_harness import executable
 
 pytest.importorskip('rclpy')
 
@@ -33,7 +32,6 @@ BAGS = sorted(path.parent for path in DATA.glob('*/metadata.yaml'))
 POSITION_TOLERANCE = 1e-9  # m, rad, m/s: the offline model against the recording
 TORQUE_TOLERANCE = 1e-12  # N m: the offline PID law against the recording
 ENERGY_TOLERANCE = 1e-9  # J: passivity of the midpoint integrator, (H - H0) - (supplied - dissipated)
-_names = itertools.count()
 
 
 def _load(bag: Path):
@@ -83,39 +81,15 @@ def test_offline_control_law_reproduces_the_recorded_torques(bag: Path) -> None:
 
 @pytest.mark.parametrize('bag', BAGS, ids=[bag.name for bag in BAGS])
 def test_the_ci_bags_torques_come_out_bit_for_bit(bag) -> None:
-    """The recorded cmd_vel, joint states and odom yaw of each CI bag, fed as the lockstep node feeds them
-    (commands stamped <= the state, dt from the state stamps, the first 1 / control_rate), give the recorded
-    wheel torques in every bit (the live replay below checks the same end to end)."""
-    from omnibase_control.velocity_commands import VelocityCommand
-    from omnibase_control.controller_parameters import base_parameters, command_limits, pid_gains
-    from omnibase_control.wheel_controller import WheelController
+    """The recorded cmd_vel, joint states and odom orientations of each CI bag, fed as the lockstep node feeds
+    them (verify_bag's offline check: commands stamped <= the state, dt from the state stamps, the first
+    1 / control_rate, the heading of the orientation), give every recorded wheel torque in every bit."""
+    from omnibase_bringup.verify_bag import check_control_law
     _, run, parameters = _load(bag)
-    values = parameters['controller']
-    controller = WheelController(
-        base_parameters(values), pid_gains(values), limits=command_limits(values),
-        torque_limit=values['max_wheel_torque'], anti_windup=values['anti_windup'],
-        derivative_time_constant=values['derivative_time_constant'], command_timeout=values['cmd_vel_timeout'],
-        reject_linear_velocity=values['reject_linear_velocity'],
-        reject_angular_velocity=values['reject_angular_velocity'])
-    commands, joints, odom, torques = (run.get(name) for name in ('cmd_vel', 'joint_states', 'odom',
-                                                                   'wheel_torque_cmd'))
-    yaw = dict(zip(odom.stamp_ns.tolist(), odom['yaw'].tolist()))
-    recorded: dict[int, list[float]] = {}
-    for stamp, torque in zip(torques.stamp_ns.tolist(), torques['torque'].tolist()):
-        recorded.setdefault(stamp, torque)  # the first: the node's shutdown zero repeats the last stamp
-    pending = list(zip(commands.stamp_ns.tolist(), commands['twist'].tolist(), commands['fixed_frame'].tolist()))
-    previous, compared = None, 0
-    for stamp, rates in zip(joints.stamp_ns.tolist(), joints['velocity'].tolist()):
-        while pending and pending[0][0] <= stamp:
-            command_stamp, twist, fixed = pending.pop(0)
-            assert controller.submit(VelocityCommand(command_stamp, 'odom' if fixed else 'base_link',
-                                                     tuple(twist)), stamp) is None
-        dt = 1.0 / values['control_rate'] if previous is None else (stamp - previous) * 1e-9
-        previous = stamp
-        step = controller.step(rates, stamp, yaw.get(stamp), dt)
-        assert np.asarray(step.pid.torque).tobytes() == np.asarray(recorded[stamp]).tobytes(), stamp
-        compared += 1
-    assert compared == len(recorded) > 200
+    check = check_control_law(run, parameters['controller'])
+    assert check.first_difference is None, check.first_difference.describe()
+    recorded = set(run.get('wheel_torque_cmd').stamp_ns.tolist())
+    assert check.compared == len(recorded) > 200  # one answer per state, the shutdown zero repeats a stamp
 
 
 @pytest.mark.parametrize('bag', BAGS, ids=[bag.name for bag in BAGS])
@@ -143,121 +117,25 @@ def test_invariants_hold_along_the_recording(bag: Path) -> None:
     assert len(lyapunov) >= 40 and lyapunov[-1] < 0.5 * lyapunov[0]
 
 
-def _wait_graph(node, timeout: float = 60.0, **expected: tuple[str, ...]) -> bool:
-    """Until each named node has the subscriptions listed for it (keyword: node name)."""
-    def ready() -> bool:
-        return all(any(info.node_name == name for info in node.get_subscriptions_info_by_topic(topic))
-                   for name, topics in expected.items() for topic in topics)
-    return spin_until(node, ready, timeout)
-
-
-def _matched_on_both_sides(node, simulator: NodeProcess, controller: NodeProcess) -> bool:
-    """Until the simulator has matched its peers (the replay's /clock, the controller's state and odom
-    subscriptions and this test's, the controller's torque command) and the controller its (the
-    simulator's odom, the replay's stamped cmd_vel), as their lockstep log lines say: the first state
-    then reaches every reader and the controller's first answer waits for its odom and command."""
-    from omnibase_control.controller_node import ODOM_MATCHED
-    from omnibase_sim.simulator_node import peers_matched
-
-    def matched() -> bool:
-        return (peers_matched(simulator.output(), (1, 1, 2, 1))
-                and ODOM_MATCHED.format(1) in controller.output()
-                and 'lockstep: 1 stamped cmd_vel publisher(s)' in controller.output())
-    return spin_until(node, matched, 60.0)
-
-
-def _resume(node, namespace: str) -> None:
-    from std_srvs.srv import Trigger
-    client = node.create_client(Trigger, f'{namespace}/resume')
-    try:
-        assert client.wait_for_service(timeout_sec=60.0), 'no resume service'
-        response = call_until_answered(node, lambda: client.call_async(Trigger.Request()))
-        assert response is not None and response.success, 'the simulator did not resume'
-    finally:
-        node.destroy_client(client)
-
-
-def _odometry_bits(msg) -> tuple[str, str, bytes]:
-    """Frames and the bits of every float of an Odometry message."""
-    pose, twist = msg.pose.pose, msg.twist.twist
-    floats = [pose.position.x, pose.position.y, pose.position.z, pose.orientation.x, pose.orientation.y,
-              pose.orientation.z, pose.orientation.w, *msg.pose.covariance, twist.linear.x, twist.linear.y,
-              twist.linear.z, twist.angular.x, twist.angular.y, twist.angular.z, *msg.twist.covariance]
-    return msg.header.frame_id, msg.child_frame_id, struct.pack(f'<{len(floats)}d', *floats)
-
-
-class _LiveRun:
-    """What one live run produced: odometry bits by stamp, the controller's first command, the logs."""
-
-    def __init__(self) -> None:
-        self.odometry: dict[int, tuple] = {}
-        self.first_command: tuple[float, float, float] | None = None
-        self.logs = ''
-
-    def on_odometry(self, msg) -> None:
-        from omnibase_ros.conversions import time_to_ns
-        self.odometry.setdefault(time_to_ns(msg.header.stamp), _odometry_bits(msg))
-
-    def on_controller_state(self, msg) -> None:
-        if self.first_command is None:
-            self.first_command = (msg.command.linear.x, msg.command.linear.y, msg.command.angular.z)
-
-
-def _live_run(test_node, bag: Path, namespace: str, end: int) -> _LiveRun:
-    """One lockstep run of a fresh simulator and controller driven by the replayed cmd_vel."""
-    from nav_msgs.msg import Odometry
-    from omnibase_msgs.msg import ControllerState
-    from rclpy.qos import QoSProfile
-    params_file = bag / 'run_parameters.yaml'
-    run = _LiveRun()
-    subscriptions = [
-        test_node.create_subscription(Odometry, f'{namespace}/odom', run.on_odometry, QoSProfile(depth=10_000)),
-        test_node.create_subscription(ControllerState, f'{namespace}/controller_state', run.on_controller_state,
-                                      QoSProfile(depth=10_000))]
-    replay = NodeProcess('omnibase_bag', 'replay', args=[str(bag)], remaps={'/cmd_vel': f'{namespace}/cmd_vel'},
-                         params={'topics': '/cmd_vel', 'lockstep': True})
-    processes = [replay]
-    try:
-        simulator = NodeProcess('omnibase_sim', 'simulator', namespace=namespace, params_file=params_file)
-        processes.append(simulator)
-        controller = NodeProcess('omnibase_control', 'controller', namespace=namespace, params_file=params_file)
-        processes.append(controller)
-        # the simulator was recorded started paused (its run parameters say so): resume it once every
-        # peer is matched on both sides, so that its first state reaches the controller
-        assert _wait_graph(test_node, replay=('/clock',), controller=(
-            f'{namespace}/joint_states', f'{namespace}/odom', f'{namespace}/cmd_vel')), replay.output() + controller.output()
-        assert _matched_on_both_sides(test_node, simulator, controller), simulator.output() + controller.output()
-        _resume(test_node, namespace)
-        finished = spin_until(test_node, lambda: max(run.odometry, default=-1) >= end, 120.0)
-        run.logs = simulator.output() + controller.output() + replay.output()
-        assert finished, run.logs
-    finally:
-        for process in reversed(processes):
-            process.stop()
-        for subscription in subscriptions:
-            test_node.destroy_subscription(subscription)
-    return run
-
-
 @pytest.mark.parametrize('bag', BAGS, ids=[bag.name for bag in BAGS])
 @pytest.mark.slow  # starts processes
-def test_live_lockstep_replay_reproduces_the_odometry_bit_for_bit(test_node, bag: Path) -> None:
+def test_live_lockstep_replay_reproduces_every_output_bit_for_bit(test_node, bag: Path) -> None:
+    """verify_bag's live check: odometry, joint states, energy, rolling forces, torques and controller
+    states of a fresh lockstep run, every field's bits, up to one control period after the last command."""
     for package, name in (('omnibase_sim', 'simulator'), ('omnibase_control', 'controller')):
         if not executable(package, name).exists():
             pytest.skip(f'{package} {name} is not installed')
+    from omnibase_bag.compare import compare_messages
+    from omnibase_bringup.verify_bag import LIVE_TOPICS, live_lockstep_run, recorded_messages
     reader, run, parameters = _load(bag)
     period = 10**9 // parameters['simulator']['publish_rate']
     end = int(run.get('cmd_vel').stamp_ns.max()) + period  # the last command's effect
-    recorded = {}
-    from omnibase_bag.message_types import decode
-    from omnibase_ros.conversions import time_to_ns
-    for message in reader.messages(['/odom']):
-        odometry = decode(message)
-        recorded.setdefault(time_to_ns(odometry.header.stamp), _odometry_bits(odometry))
-    expected = {stamp: data for stamp, data in recorded.items() if stamp <= end}
-    assert sorted(expected) == list(range(0, end + 1, period))
+    topics = {topic: reader.topics[topic].type for topic in LIVE_TOPICS}
+    recorded = recorded_messages(reader, topics)
+    assert sorted({stamp for stamp, _ in recorded['/odom'] if stamp <= end}) == list(range(0, end + 1, period))
     assert any(run.get('controller_state')['command'][0]), 'the recording starts with a zero command: regenerate it'
-    live = _live_run(test_node, bag, f'/ci_replay{os.getpid()}_{next(_names)}', end)
-    differing = [stamp for stamp, data in expected.items() if live.odometry.get(stamp) != data]
-    assert not differing, (f'{len(differing)} of {len(expected)} odometry messages differ, the first at '
-                           f'{differing[0] * 1e-9:.3f} s (first command {live.first_command})\n{live.logs[-3000:]}')
+    live = live_lockstep_run(test_node, bag, topics, end)
+    comparison = compare_messages(recorded, live.messages, end)
+    assert comparison.equal, (f'{comparison.first_difference.describe()}; equal up to {comparison.last_equal_ns} ns'
+                              f'\n{live.logs[-3000:]}')
+    assert comparison.compared == {topic: end // period + 1 for topic in LIVE_TOPICS}

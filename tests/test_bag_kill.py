@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import os
 import signal
+import struct
 import subprocess
 import time
 from pathlib import Path
@@ -17,11 +18,13 @@ pytest.importorskip('rclpy')
 rosbag2 = pytest.importorskip('rosbags.rosbag2')
 
 MAX_CHUNK_DURATION = 0.2  # s
-SLACK = 2.0  # s of messages before the kill that may still be in the open chunk or queues on a loaded machine
+COUNT = 1000  # messages, 60 kB: far below a chunk_size (1 MiB), so only chunks closed by their age hold them
 
 
 def _stream_positions(path: Path) -> list[float]:
     """position[0] of every JointState mcap's own stream reader gets out of the file, until it ends."""
+    if not path.exists():
+        return []
     from mcap.exceptions import McapError
     from mcap.records import Message
     from mcap.stream_reader import StreamReader
@@ -33,8 +36,8 @@ def _stream_positions(path: Path) -> list[float]:
             for record in StreamReader(stream, validate_crcs=True).records:
                 if isinstance(record, Message):
                     positions.append(deserialize_message(record.data, JointState).position[0])
-        except (McapError, ValueError):
-            pass  # the end of a killed recording
+        except (McapError, ValueError, struct.error):
+            pass  # the end of a killed recording (or of one being written)
     return positions
 
 
@@ -42,29 +45,27 @@ def test_sigkill_keeps_every_closed_chunk_and_repair_finishes_the_bag(test_node,
     from sensor_msgs.msg import JointState
     namespace = f'/bagkill{os.getpid()}'
     output = tmp_path / 'killed'
+    mcap_file = output / 'killed_0.mcap'
     recorder = NodeProcess('omnibase_bag', 'recorder', namespace=namespace, params={
         'output': str(output), 'topics': 'joint_states', 'max_chunk_duration': MAX_CHUNK_DURATION})
-    publisher = test_node.create_publisher(JointState, f'{namespace}/joint_states', 100)
+    publisher = test_node.create_publisher(JointState, f'{namespace}/joint_states', COUNT + 50)  # keeps them all
     try:
         assert spin_until(test_node, lambda: publisher.get_subscription_count() > 0, 30.0), recorder.output()
-        published: list[float] = []  # wall time of each message k, position [k]
-        start = time.monotonic()
-        while time.monotonic() - start < 3.0:
-            publisher.publish(JointState(name=['w'], position=[float(len(published))]))
-            published.append(time.monotonic())
+        for k in range(COUNT + 50):  # message k has position [k]
+            publisher.publish(JointState(name=['w'], position=[float(k)]))
             time.sleep(0.002)
-        kill_time = time.monotonic()
-        os.killpg(recorder.process.pid, signal.SIGKILL)
+            if k == COUNT - 1:  # the first COUNT reach the file while the recorder runs (closed chunks)
+                assert spin_until(test_node, lambda: len(_stream_positions(mcap_file)) >= COUNT, 30.0), \
+                    f'{len(_stream_positions(mcap_file))} of {COUNT} messages in the file'
+        os.killpg(recorder.process.pid, signal.SIGKILL)  # the last ones still in the open chunk
         recorder.process.wait(10)
     finally:
         recorder.stop()
     assert recorder.process.returncode == -signal.SIGKILL
     assert not (output / 'metadata.yaml').exists()
-    mcap_file = output / 'killed_0.mcap'
     positions = _stream_positions(mcap_file)
     assert positions == [float(k) for k in range(len(positions))], 'not the published sequence from its start'
-    surely_written = sum(1 for t in published if t < kill_time - MAX_CHUNK_DURATION - SLACK)
-    assert len(positions) >= max(1, surely_written)
+    assert len(positions) >= COUNT  # every chunk closed before the kill
 
     repaired = tmp_path / 'repaired'
     result = subprocess.run([str(executable('omnibase_bag', 'repair')), str(output), '-o', str(repaired)],

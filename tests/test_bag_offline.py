@@ -12,9 +12,11 @@ from omnibase_bag.offline import replay_pid
 from omnibase_bag.series import RunSeries, Series
 from omnibase_control.velocity_commands import VelocityCommand
 from omnibase_control.wheel_controller import WheelController
-from omnibase_model import BaseParameters
+from omnibase_model import BaseParameters, Heading
 from omnibase_model.pid import PidGains
 from omnibase_ros.contract import CONTROLLER_STATE_TOPIC, JOINT_STATES_TOPIC, WHEEL_TORQUE_CMD_TOPIC
+
+NORTH = Heading(1.0, 0.0)
 
 GAINS = PidGains(kp=0.7, ki=8.75, kd=0.002)
 TORQUE_LIMIT = 0.4
@@ -40,13 +42,13 @@ def _free_running_record(seed: int) -> tuple[RunSeries, list[bool]]:
         joints.append((stamp, rates))
         dt = 0.005 if previous is None else (stamp - previous) / 1e9  # as ControlTiming
         previous = stamp
-        states.append((stamp, controller.step(rates, stamp, 0.0, dt)))
+        states.append((stamp, controller.step(rates, stamp, NORTH, dt)))
         redone.append(False)
         if rng.random() < 0.5:  # a command a millisecond after the state
             arrival = stamp + 1_000_000
             velocity = tuple((rng.normal(size=3) * 0.4).tolist())
             assert controller.submit(VelocityCommand(arrival, 'base_link', velocity), arrival) is None
-            states.append((stamp, controller.restep(arrival, 0.0)))
+            states.append((stamp, controller.restep(arrival, NORTH)))
             redone.append(True)
     torque_stamps = [stamp for stamp, _ in states] + [states[-1][0]]  # then one zero torque at shutdown
     torques = [step.pid.torque for _, step in states] + [(0.0, 0.0, 0.0)]

@@ -21,6 +21,7 @@ from ros_harness import NodeProcess, call_until_answered, executable, spin_until
 RATE = 200  # Hz: the simulator's publish rate = the control period in lockstep = the player's rate
 SECOND = 1_000_000_000
 RUN_HISTORY = 20_000  # messages per topic the test keeps unread: more than the longest run (9 s at RATE)
+PERIOD = SECOND // RATE  # ns
 
 
 def _simulator_missing() -> str | None:
@@ -46,6 +47,10 @@ class Run:
     def __init__(self) -> None:
         self.odom: dict[int, Any] = {}
         self.states: dict[int, Any] = {}
+
+    def periods(self, table: Mapping[int, Any], end: float) -> list[int]:
+        """The stamps (ns) of ``table`` up to ``end`` s: every control period from t = 0 when nothing is missing."""
+        return sorted(t for t in table if t <= round(end * SECOND))
 
     def times(self, table: Mapping[int, Any], start: float = 0.0, end: float = math.inf) -> np.ndarray:
         return np.array([t * 1e-9 for t in sorted(table) if start <= t * 1e-9 < end])
@@ -74,9 +79,10 @@ def closed_loop(test_node, tmp_path):
 
     ``scenario`` is YAML text (written to a file) or a shipped name, played in lockstep from sim
     time 0. The simulator starts paused (it publishes t = 0 as soon as it sees the controller) and
-    resumes once the controller sees the player and the player sees /clock, so that no period
-    after t = 0 depends on discovery timing. Without a scenario the run lasts ``duration`` s of
-    sim time; ``during(node)`` is called before the simulation resumes (to call services).
+    resumes once the controller sees the player and the player sees /clock, and the controller has
+    matched this test's controller_state reader, so that no period after t = 0 depends on discovery
+    timing. Without a scenario the run lasts ``duration`` s of sim time; ``during(node)`` is called
+    before the simulation resumes (to call services).
     """
     from nav_msgs.msg import Odometry
     from omnibase_control.controller_node import ODOM_MATCHED
@@ -117,6 +123,7 @@ def closed_loop(test_node, tmp_path):
         needs = (int(player is not None), 1, 2, 1)  # /clock, joint_states, odom (with this test's) readers; torque writers
         assert spin_until(test_node, lambda: peers_matched(sim.output(), needs)
                           and ODOM_MATCHED.format(1) in control.output(), 30.0), sim.output() + control.output()
+        assert _answered_by_the_controller(test_node), control.output()
         if during is not None:
             during(test_node)
         _call_trigger(test_node, 'resume')
@@ -150,6 +157,18 @@ def _call_trigger(node, service: str) -> None:
     response = call_until_answered(node, lambda: client.call_async(Trigger.Request()))
     assert response is not None and response.success, f'{service} did not answer'
     node.destroy_client(client)
+
+
+def _answered_by_the_controller(node) -> bool:
+    """A parameter call the controller answered: it had matched the reader of the answer, and with it
+    every subscription this node made before (endpoint announcements arrive in order), controller_state's."""
+    from rcl_interfaces.srv import ListParameters
+    client = node.create_client(ListParameters, 'controller/list_parameters')
+    try:
+        return client.wait_for_service(timeout_sec=20.0) and call_until_answered(
+            node, lambda: client.call_async(ListParameters.Request())) is not None
+    finally:
+        node.destroy_client(client)
 
 
 def _wait_for_text(node, process: NodeProcess, text: str, timeout: float = 20.0) -> bool:
@@ -198,10 +217,10 @@ def test_step_commands_reach_the_velocity_within_one_percent(closed_loop, record
     print(f'\nstep responses (settling time to 2 % in s, steady-state error in %): {report}')
     # strafe while spinning: a fixed-frame command, turned into wheel rates through the pose (3)
     start, end = STRAFE_SPIN
-    line = run.pose(start + 0.3, end)
+    line, t = run.pose(start + 0.3, end), run.times(run.odom, start + 0.3, end)
     assert np.max(np.abs(line[:, 1] - line[0, 1])) < 0.005  # a straight line along odom x
-    assert line[-1, 0] - line[0, 0] == pytest.approx(0.3 * (line.shape[0] - 1) / RATE, rel=0.01)
-    assert line[-1, 2] - line[0, 2] == pytest.approx(1.5 * (line.shape[0] - 1) / RATE, rel=0.01)
+    assert line[-1, 0] - line[0, 0] == pytest.approx(0.3 * (t[-1] - t[0]), rel=0.01)  # over the stamps' span
+    assert line[-1, 2] - line[0, 2] == pytest.approx(1.5 * (t[-1] - t[0]), rel=0.01)
 
 
 def ramped_path(segments, linear_acceleration: float, angular_acceleration: float, dt: float = 1e-4) -> np.ndarray:
@@ -227,7 +246,8 @@ def test_odometry_follows_the_commanded_circle(closed_loop, record_property) -> 
     from omnibase_control.controller_parameters import CONTROLLER_PARAMETERS
     defaults = {spec.name: spec.default for spec in CONTROLLER_PARAMETERS}
     limits = defaults['max_linear_acceleration'], defaults['max_angular_acceleration']
-    run = closed_loop(6.8, 'circle')  # 0.5 m/s and 1 rad/s for 6.283 s, then 0.5 s of rest
+    duration = 6.8
+    run = closed_loop(duration, 'circle')  # 0.5 m/s and 1 rad/s for 6.283 s, then 0.5 s of rest
     pose = run.pose(0.5, 6.2)  # after the start ramps, within the one turn
     # least-squares circle through the path: x^2 + y^2 = 2 a x + 2 b y + c
     A = np.column_stack([2 * pose[:, 0], 2 * pose[:, 1], np.ones(len(pose))])
@@ -237,7 +257,8 @@ def test_odometry_follows_the_commanded_circle(closed_loop, record_property) -> 
     # where the ramped command puts the centre: half a metre to the left of the pose at 3 s
     at_3s = ramped_path([(3.0, 0.5, 1.0)], *limits)
     centre = at_3s[:2] + 0.5 * np.array([-math.sin(at_3s[2]), math.cos(at_3s[2])])
-    end, expected_end = run.pose()[-1], ramped_path([(6.283, 0.5, 1.0), (0.5, 0.0, 0.0)], *limits)
+    end = run.pose(end=duration)[-1]  # stamped by the run's end, not the last one delivered
+    expected_end = ramped_path([(6.283, 0.5, 1.0), (0.5, 0.0, 0.0)], *limits)
     record_property('circle_radius_m', radius)
     print(f'\ncircle: radius {radius:.4f} m (0.5 commanded), centre ({a:.4f}, {b:.4f}) (ramped command: '
           f'{np.round(centre, 4).tolist()}), spread {spread:.2e} m, end pose {np.round(end, 4).tolist()} '
@@ -263,18 +284,22 @@ def test_regulation_to_rest_lyapunov_function_does_not_grow(closed_loop, record_
         node.destroy_client(client)
 
     unsaturated = {'max_wheel_torque': 1000.0}  # the largest limit: no torque saturates
-    run = closed_loop(2.5, controller={**unsaturated, 'cmd_vel_type': 'twist'},
+    duration = 2.5
+    run = closed_loop(duration, controller={**unsaturated, 'cmd_vel_type': 'twist'},
                       simulator={'max_wheel_torque': 1000.0},  # the simulator's largest limit (finite)
                       during=push_the_base)
-    v = np.array([m.lyapunov for _, m in sorted(run.states.items())])
-    first = int(np.argmax(v > 1e-3))  # the first state after the push
-    v = v[first:]
-    assert v.size > 400
+    # The reset landed while the simulator was paused: the state of t = 0 is the pushed one; by
+    # stamp, every period of the run follows it, however DDS delivered them.
+    stamps = run.periods(run.states, duration)
+    assert stamps == list(range(0, round(duration * SECOND) + 1, PERIOD))
+    v = np.array([run.states[t].lyapunov for t in stamps])
+    at_2s = run.states[2 * SECOND].lyapunov
+    assert v[0] > 1e-3  # pushed
     growth = float(np.max(np.diff(v)) / v[0])
     record_property('max_V_increase_over_V0', growth)
-    print(f'\nregulation: V0 = {v[0]:.4f} J, largest one-period increase {growth:.2e} V0, V after 2 s {v[400]:.2e} J')
+    print(f'\nregulation: V0 = {v[0]:.4f} J, largest one-period increase {growth:.2e} V0, V after 2 s {at_2s:.2e} J')
     assert growth < 1e-6  # the discretisation allowance (measured: V decreases at every period)
-    assert v[400] < 1e-6 * v[0]  # 2 s later: at rest
+    assert at_2s < 1e-6 * v[0]  # 2 s later: at rest
 
 
 AW_STEPS = '''\
@@ -292,8 +317,8 @@ def test_anti_windup_keeps_the_overshoot_from_growing(closed_loop, record_proper
     for anti_windup in (True, False):
         run = closed_loop(3.5, AW_STEPS, controller={'anti_windup': anti_windup, 'max_wheel_torque': 0.3,
                                                      'max_linear_acceleration': 1e4})
-        saturated = sum(any(m.saturated) for m in run.states.values())
-        assert saturated > 100  # the long step does saturate
+        saturated = sum(any(m.saturated) for t, m in run.states.items() if 1.9 <= t * 1e-9 < 3.5)
+        assert saturated > 100  # the long step does saturate (its periods by stamp, not the run's tail)
         short = run.twist(0.3, 1.1)[:, 0].max() / 0.1 - 1.0
         long = run.twist(1.9, 3.5)[:, 0].max() / 0.6 - 1.0
         overshoot[anti_windup] = (round(float(short), 4), round(float(long), 4))
@@ -312,8 +337,8 @@ def test_lockstep_runs_are_repeatable(closed_loop) -> None:
           - {duration: 0.2}
     '''
     first, second = closed_loop(1.0, scenario), closed_loop(1.0, scenario)
-    common = sorted(set(first.states) & set(second.states))
-    assert len(common) > 150
+    common = first.periods(first.states, 1.0)
+    assert common == second.periods(second.states, 1.0) == list(range(0, SECOND + 1, PERIOD))  # every period
     differing = [t for t in common if list(first.states[t].torque) != list(second.states[t].torque)]
     assert not differing, (f'{len(differing)} of {len(common)} periods differ, from t = {differing[0] * 1e-9:.3f} s: '
                            f'{list(first.states[differing[0]].torque)} vs {list(second.states[differing[0]].torque)}; '

@@ -1,7 +1,7 @@
 """Faults around the installed controller, beside the installed simulator running free at real time.
 
 - the controller killed mid-run: the simulator falls back to zero torque and keeps publishing;
-- the controller stopped (SIGSTOP) for 1.5 s and continued: it resumes without a torque spike
+- the controller stopped (SIGSTOP) for 1.5 s of sim time and continued: it resumes without a torque spike
   (the base kept its velocity under the simulator's zero torque, so the tracking error is small);
 - the cmd_vel publisher (a teleop) falls silent, then is killed: the controller brakes within
   cmd_vel_timeout plus one period of the last command's stamp (judged on the stamps of
@@ -29,6 +29,8 @@ PERIOD = 1.0 / RATE
 CMD_VEL_TIMEOUT = 0.5
 VX = 0.3
 SETTLED_RATE_ERROR = 0.05  # rad/s per wheel: accelerated to VX and settled (wheel rates 3.75, -7.5, 3.75 rad/s)
+STALL = 1.5  # s of sim time the controller is stopped for
+RESUMED = 'joint_states resumed after'  # the controller's line for a gap in the stamps of the states it takes
 
 TELEOP = """
 import sys, threading, rclpy
@@ -108,8 +110,10 @@ def test_controller_killed_the_simulator_falls_back_to_zero_torque(test_node, st
     control.wait(10)
     assert spin_until(test_node, lambda: 'zero torque' in sim.output(), 10.0), sim.output()
     count = len(joints)
-    assert spin_until(test_node, lambda: len(joints) > count + 100, 10.0)  # the simulator keeps publishing
-    assert all(list(msg.effort) == [0.0, 0.0, 0.0] for msg in joints.messages[-50:])
+    # the simulator keeps publishing, at zero torque (the newest states: the test may still be
+    # reading states of before the fallback)
+    assert spin_until(test_node, lambda: len(joints) > count + 100 and all(
+        list(msg.effort) == [0.0, 0.0, 0.0] for msg in joints.messages[-50:]), 10.0), joints.messages[-1].effort
     assert sim.running()
 
 
@@ -119,19 +123,23 @@ def test_controller_stopped_and_continued_resumes_without_a_spike(test_node, sta
     # when the controller goes on, and it brakes, rightly, until the Twists queued meanwhile are
     # taken; whether a state comes first is up to the delivery order (4 of 5 CI runs passed so).
     sim, control = start_base(cmd_vel_timeout=10.0)
-    torques, states = Collector(), Collector()
+    torques, states, joints = Collector(), Collector(), Collector()
     test_node.create_subscription(WheelTorqueCommand, 'wheel_torque_cmd', torques, 1000)
     test_node.create_subscription(ControllerState, 'controller_state', states, 1000)
+    test_node.create_subscription(JointState, 'joint_states', joints, 1000)
     drive(test_node)
     wait_for_loop(test_node, torques)
-    assert spin_until(test_node, lambda: settled(states), 10.0), 'the base did not settle at VX'
-    before = len(torques)
+    assert spin_until(test_node, lambda: settled(states) and len(joints) > 0, 10.0), \
+        'the base did not settle at VX (or no joint_states came)'
+    gaps = control.output().count(RESUMED)
     os.killpg(control.process.pid, signal.SIGSTOP)
-    spin_until(test_node, lambda: False, 1.5)
-    assert len(torques) - before < 5  # it was stopped
+    stopped_at = stamp_of(joints.messages[-1])  # the stall lasts STALL s of sim time from here
+    assert spin_until(test_node, lambda: stamp_of(joints.messages[-1]) > stopped_at + STALL, 30.0)
     stopped = len(torques)
     os.killpg(control.process.pid, signal.SIGCONT)
     assert spin_until(test_node, lambda: len(torques) > stopped + 200, 10.0), 'the controller did not resume'
+    # it was stopped: the controller saw the gap in the stamps of the states it took
+    assert spin_until(test_node, lambda: control.output().count(RESUMED) > gaps, 10.0), control.output()
     resumed = np.array([msg.torque for msg in torques.messages[stopped:]])
     assert np.all(np.isfinite(resumed))
     assert np.max(np.abs(resumed)) < 0.25, f'torque spike on resume: {np.max(np.abs(resumed)):.3f} N m'

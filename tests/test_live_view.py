@@ -117,7 +117,11 @@ def test_odom_and_tf_equal_what_the_simulator_published(driven, suite) -> None:
         assert client.pump(lambda: count('/odom') >= 150 and count('/tf') >= 150 and count('/robot_description'),
                            node=node)
         assert spin_until(node, lambda: len(description) > 0, timeout=10.0)
-        spin_until(node, lambda: False, timeout=0.5)  # the test node's own copies of the last stamps
+        # the test node's own copies of every stamp the client got (in order: up to the newest)
+        newest = max(_stamp(client.decoder('/odom')(client.received[ids['/odom']][-1][1]).header),
+                     _stamp(client.decoder('/tf')(client.received[ids['/tf']][-1][1]).transforms[0].header))
+        assert spin_until(node, lambda: _stamp(odometry.messages[-1].header) >= newest
+                          and _stamp(joints.messages[-1].header) >= newest, timeout=10.0)
     finally:
         client.close()
 

@@ -26,6 +26,7 @@ from omnibase_sim.simulation import Simulation  # noqa: E402
 CASES = [
     pytest.param(BaseParameters(), '', id='defaults'),
     pytest.param(BaseParameters(wheel_radius=0.05, base_radius=0.21, base_mass=20.0), 'robot1/', id='robot1'),
+    pytest.param(BaseParameters(first_wheel_angle=0.4, wheel_axis_signs=(-1, 1, -1)), 'other/', id='other-layout'),
 ]
 Z = np.array([0.0, 0.0, 1.0])
 
@@ -59,7 +60,8 @@ def test_wheel_positions_and_axes_are_those_of_e(params: BaseParameters, prefix:
         axis = joint.origin[:3, :3] @ joint.axis
         assert position[2] == pytest.approx(r)  # axle at wheel height over base_link on the ground
         assert math.hypot(position[0], position[1]) == pytest.approx(L)
-        assert math.degrees(math.atan2(position[1], position[0])) == pytest.approx([-30.0, 90.0, 210.0 - 360.0][i])
+        angle = math.degrees(params.first_wheel_angle) + 120.0 * i  # -30, 90, 210 degrees in the paper
+        assert math.degrees(math.atan2(position[1], position[0])) == pytest.approx((angle + 180.0) % 360.0 - 180.0)
         # a positive spin about the axis rolls the wheel centre along a x z: the drive direction d_i
         np.testing.assert_allclose(np.cross(axis, Z)[:2], r * E[i, :2], atol=1e-15)
         assert axis[2] == 0.0

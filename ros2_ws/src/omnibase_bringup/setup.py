@@ -23,6 +23,7 @@ setup(
         'console_scripts': [
             'demo = omnibase_bringup.demo:main',
             'suite = omnibase_bringup.suite:main',
+            'verify_bag = omnibase_bringup.verify_bag:main',
         ],
     },
 )

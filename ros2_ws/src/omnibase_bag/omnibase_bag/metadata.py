@@ -9,7 +9,7 @@ record named ``rosbag2`` carries it as YAML text under ``serialized_metadata`` (
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -58,10 +58,11 @@ def ros_distro() -> str:
 
 
 def bag_information(file_name: str, topics: Sequence[TopicRecord], start_ns: int | None,
-                    end_ns: int | None, distro: str) -> dict[str, Any]:
+                    end_ns: int | None, distro: str, custom_data: Mapping[str, str] | None = None) -> dict[str, Any]:
     """The ``BagMetadata`` mapping of a single-file MCAP bag.
 
-    ``start_ns`` and ``end_ns`` are the first and last log times (None without messages).
+    ``start_ns`` and ``end_ns`` are the first and last log times (None without messages);
+    ``custom_data`` is rosbag2's map of strings for whatever the bag's maker adds.
     """
     count = sum(topic.message_count for topic in topics)
     start = _NO_START if start_ns is None else start_ns
@@ -82,7 +83,7 @@ def bag_information(file_name: str, topics: Sequence[TopicRecord], start_ns: int
             'duration': {'nanoseconds': duration},
             'message_count': count,
         }],
-        'custom_data': {},
+        'custom_data': dict(custom_data or {}),
         'ros_distro': distro,
     }
 

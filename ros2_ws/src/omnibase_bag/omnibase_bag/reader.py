@@ -116,6 +116,8 @@ class BagReader:
         self.start_time = scan.start_time
         self.end_time = scan.end_time
         self.metadata = scan.rosbag2_metadata
+        self.records: dict[str, dict[str, str]] = scan.records
+        """The MCAP metadata records other than ``rosbag2``, by name (the platform the bag was recorded on)."""
 
     def messages(self, topics: Iterable[str] | None = None, start_time: int | None = None) -> Iterator[BagMessage]:
         """The messages of ``topics`` (all when None) logged at ``start_time`` or later, in log-time order."""
@@ -141,6 +143,7 @@ class _Scan:
         self.start_time: int | None = None
         self.end_time: int | None = None
         self.rosbag2_metadata: dict | None = None
+        self.records: dict[str, dict[str, str]] = {}
         with _open(path) as stream:
             if stream.read(len(_MAGIC)) != _MAGIC:
                 raise BagError(f'{path}: not an MCAP file')
@@ -181,13 +184,18 @@ class _Scan:
             self.end_time = record.log_time if self.end_time is None else max(self.end_time, record.log_time)
         elif isinstance(record, Metadata) and record.name == METADATA_RECORD:
             self.rosbag2_metadata = _parse_metadata(record)
+        elif isinstance(record, Metadata):
+            self.records[record.name] = dict(record.metadata)
 
 
-def salvage(path: str | Path) -> Iterator[tuple[Schema | None, Channel, Message]]:
+def salvage(path: str | Path, metadata: dict[str, dict[str, str]] | None = None,
+            ) -> Iterator[tuple[Schema | None, Channel, Message]]:
     """Every message readable from a possibly truncated MCAP file, in file order.
 
     Reading stops quietly at the end of the file or at the first record that cannot be read:
-    what a recorder killed with SIGKILL left, up to its last complete chunk.
+    what a recorder killed with SIGKILL left, up to its last complete chunk.  The metadata records
+    read (but ``rosbag2``'s, which describes the finished file) are put into ``metadata`` by name;
+    the recorder writes its own before the first message.
     """
     path = Path(path)
     schemas: dict[int, Schema] = {}
@@ -202,6 +210,8 @@ def salvage(path: str | Path) -> Iterator[tuple[Schema | None, Channel, Message]
                     schemas[record.id] = record
                 elif isinstance(record, Channel):
                     channels[record.id] = record
+                elif isinstance(record, Metadata) and record.name != METADATA_RECORD and metadata is not None:
+                    metadata[record.name] = dict(record.metadata)
                 elif isinstance(record, Message) and record.channel_id in channels:
                     channel = channels[record.channel_id]
                     yield schemas.get(channel.schema_id), channel, record

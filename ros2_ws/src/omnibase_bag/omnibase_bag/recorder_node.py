@@ -7,6 +7,8 @@ QoS profiles its publishers offer by then.
 The log time of a message is its reception time, or the node's clock when ``use_sim_time`` is
 on; the publish time is the publisher's source timestamp, as ``ros2 bag record`` does.  SIGINT/SIGTERM finish the file; a write error (disk full, unwritable
 path) is logged as one line, what was written is kept, and the recorder exits with status 2.
+The bag carries the platform it was recorded on (:mod:`omnibase_bag.platform_info`) as an MCAP
+metadata record and in ``metadata.yaml``'s ``custom_data``.
 """
 from __future__ import annotations
 
@@ -26,6 +28,7 @@ from omnibase_ros.realtime import prioritize_middleware_threads
 from .background import BackgroundWriter
 from .definitions import DefinitionSource
 from .errors import BagError
+from .platform_info import PLATFORM_RECORD, describe_platform
 from .rclpy_qos import from_rclpy
 from .topic_follower import TopicFollower, TopicTap, resolve_topics
 from .writer import COMPRESSIONS, BagWriter
@@ -79,7 +82,7 @@ class Recorder(Node):
         output = self.params['output'] or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
         writer = BagWriter(Path(output).absolute(), chunk_size=self.params['chunk_size'],
                            max_chunk_duration=self.params['max_chunk_duration'],
-                           compression=self.params['compression'])
+                           compression=self.params['compression'], metadata={PLATFORM_RECORD: describe_platform()})
         self._background = BackgroundWriter(writer, lambda reason: self.get_logger().error(reason))
         if self.get_parameter('use_sim_time').value:
             self._log_time = self._clock_time

@@ -2,7 +2,8 @@
 
 A recorder killed without warning (SIGKILL, power loss) or stopped by a full disk leaves an MCAP
 file without summary; every message up to its last complete chunk is still there.  This command
-copies those messages, with their schemas, channels and times, into a new finished bag (default
+copies those messages, with their schemas, channels, times and the recorder's metadata records
+(the platform), into a new finished bag (default
 ``<BAG>_repaired``) that ``ros2 bag info``, ``ros2 bag play``, replay and analyze accept.
 """
 from __future__ import annotations
@@ -24,12 +25,13 @@ __all__ = ['main', 'repair']
 def repair(source: str | Path, output: str | Path) -> int:
     """Write the salvageable messages of ``source`` into the bag ``output``; return their count."""
     path = find_mcap_file(source)
-    records = salvage(path)
+    metadata: dict[str, dict[str, str]] = {}
+    records = salvage(path, metadata)
     first = next(records, None)  # the source is checked before the output is created
     if first is None:
         raise BagError(f'{path}: no readable message')
     channels: dict[int, int] = {}
-    with BagWriter(output) as bag:
+    with BagWriter(output, metadata=metadata) as bag:  # the platform record, read before the first message
         for schema, channel, message in itertools.chain([first], records):
             if channel.id not in channels:
                 definition = (MessageDefinition(schema.encoding, schema.data.decode(errors='replace'))

@@ -136,6 +136,7 @@ def _odom(topic: str, rows: list) -> Series:
     return _series(topic, rows, {
         'position': np.array([[p.position.x, p.position.y] for p in pose]),
         'yaw': np.array([quaternion_to_yaw(p.orientation) for p in pose]),
+        'orientation': np.array([[p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w] for p in pose]),
         'twist': np.array([[v.linear.x, v.linear.y, v.angular.z] for v in twist]),
     })
 

@@ -4,7 +4,9 @@ The MCAP file has profile ``ros2``, one schema per message type (name ``pkg/msg/
 ``ros2msg``, the text of :mod:`omnibase_bag.definitions`), one channel per topic (message encoding
 ``cdr``, metadata ``offered_qos_profiles`` and ``topic_type_hash``), chunks with message indexes,
 and on :meth:`BagWriter.finish` the ``rosbag2`` metadata record, statistics and the summary; the
-directory gets ``metadata.yaml``.
+directory gets ``metadata.yaml``.  Metadata records given when the writer is made (the recorder's
+:data:`~omnibase_bag.platform_info.PLATFORM_RECORD`) go right after the header, so that a killed
+recording keeps them, and into ``metadata.yaml``'s ``custom_data`` as ``<record>.<key>``.
 
 Chunks are closed when they exceed ``chunk_size`` bytes or when their first message is older
 than ``max_chunk_duration`` seconds (call :meth:`BagWriter.flush_if_due` now and then), and each
@@ -18,7 +20,7 @@ chunks that reached the file.
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -43,7 +45,8 @@ class BagWriter:
     """Writes one bag directory; a context manager whose :meth:`finish` is safe to call twice."""
 
     def __init__(self, directory: str | Path, chunk_size: int = 1 << 20, max_chunk_duration: float = 0.5,
-                 compression: str = 'none', distro: str | None = None) -> None:
+                 compression: str = 'none', distro: str | None = None,
+                 metadata: Mapping[str, Mapping[str, str]] | None = None) -> None:
         if compression not in COMPRESSIONS:
             raise BagError(f"compression '{compression}' is not one of {', '.join(COMPRESSIONS)}")
         self.directory = Path(directory)
@@ -51,11 +54,14 @@ class BagWriter:
         self._chunk_size = chunk_size
         self._max_chunk_duration = max_chunk_duration
         self._distro = distro or ros_distro()
+        self._metadata = {name: {key: str(value) for key, value in values.items()} for name, values in (metadata or {}).items()}
         try:
             self.directory.mkdir(parents=True)
             self._file = open(self.path, 'xb')
             self._mcap = McapWriter(self._file, chunk_size=_NEVER, compression=COMPRESSIONS[compression])
             self._mcap.start(profile=Profile.ROS2, library=f'omnibase_bag; {LIBRARY_IDENTIFIER}')
+            for name, values in self._metadata.items():
+                self._mcap.add_metadata(name, dict(values))
             self._file.flush()
         except FileExistsError:
             raise BagError(f'{self.directory}: the output already exists; choose another name') from None
@@ -175,7 +181,8 @@ class BagWriter:
 
     def _information(self) -> dict[str, Any]:
         start, end = self._span or (None, None)
-        return bag_information(self.path.name, self.topics, start, end, self._distro)
+        custom = {f'{name}.{key}': value for name, values in self._metadata.items() for key, value in values.items()}
+        return bag_information(self.path.name, self.topics, start, end, self._distro, custom)
 
     def _check_open(self) -> None:
         if self._finished:

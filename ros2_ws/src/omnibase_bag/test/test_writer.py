@@ -91,6 +91,31 @@ def test_rosbags_reads_the_bag_directory(tmp_path: Path) -> None:
     assert sorted(read) == sorted((topic, log, data) for topic, log, data, _ in written)
 
 
+def test_metadata_records_reach_mcap_rosbag2_and_a_killed_file(tmp_path: Path) -> None:
+    """Records given at the start: mcap's reader lists them, metadata.yaml carries them as custom_data,
+    a copy of the file taken before the first chunk closed (a killed recorder) still holds them, and
+    repair copies them into the new bag."""
+    from omnibase_bag.reader import BagReader
+    from omnibase_bag.repair import repair
+    platform = {'cpu': 'Test CPU', 'openblas_core': 'Zen', 'python': '3.12.3'}
+    bag = BagWriter(tmp_path / 'run', metadata={'omnibase_platform': platform})
+    channel = bag.add_topic('/a', 'test_msgs/msg/Point', POINT)
+    bag.write(channel, 1, _cdr_point(1, 2), 1)
+    bag.flush()
+    shutil.copy(bag.path, tmp_path / 'killed.mcap')
+    bag.finish()
+    with open(bag.path, 'rb') as stream:
+        records = {m.name: m.metadata for m in make_reader(stream).iter_metadata()}
+    assert records['omnibase_platform'] == platform
+    custom = yaml.safe_load((tmp_path / 'run' / 'metadata.yaml').read_text())['rosbag2_bagfile_information']['custom_data']
+    assert custom == {f'omnibase_platform.{key}': value for key, value in platform.items()}
+    assert BagReader(tmp_path / 'run').records == {'omnibase_platform': platform}
+    kept: dict = {}
+    assert len(list(salvage(tmp_path / 'killed.mcap', kept))) == 1 and kept == {'omnibase_platform': platform}
+    repair(tmp_path / 'killed.mcap', tmp_path / 'repaired')
+    assert BagReader(tmp_path / 'repaired').records == {'omnibase_platform': platform}
+
+
 def test_finish_twice_is_safe_and_writing_after_it_is_refused(tmp_path: Path) -> None:
     bag = BagWriter(tmp_path / 'run')
     channel = bag.add_topic('/a', 'test_msgs/msg/Point', POINT)

@@ -21,7 +21,7 @@ from ament_index_python.packages import get_package_share_directory
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from omnibase_control.controller_node import ODOM_MATCHED
+from omnibase_control.controller_node import ODOM_MATCHED, OUTPUTS_MATCHED
 from omnibase_control.scenario import Scenario, load_scenario, resolve_scenario
 from omnibase_control.scenario_player import CLOCK_FOUND, SCENARIO_DONE
 from omnibase_ros.contract import (CLOCK_TOPIC, CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, ENERGY_TOPIC,
@@ -185,18 +185,25 @@ class ClosedLoopRun:
     def _matched_on_both_sides(self) -> bool:
         """Lockstep: the simulator, the controller and the player have matched their peers, as their log lines say.
 
-        The graph seen from here shows who subscribed; whether the simulator's writers matched those
-        readers, and the controller's and the player's readers their writers, only they can tell.
+        The graph seen from here shows who subscribed; whether the simulator's and the controller's
+        writers matched those readers (the recorder's among them), and the controller's and the
+        player's readers their writers, only they can tell.
         """
         if PLAYER in self.names and CLOCK_FOUND not in self.player.output():
             return False
+        def readers(topic: str) -> int:
+            return sum(name in self.names for name in SUBSCRIBERS['/' + topic.lstrip('/')])
+
         controller = self.processes[self._process_of(CONTROLLER)] if CONTROLLER in self.names else None
-        if controller is not None and ODOM_MATCHED.format(1) not in controller.output():
+        if controller is not None and not (
+                ODOM_MATCHED.format(1) in controller.output()
+                and OUTPUTS_MATCHED.format(readers(WHEEL_TORQUE_CMD_TOPIC), readers(CONTROLLER_STATE_TOPIC))
+                in controller.output()):
             return False
         if SIMULATOR not in self.names:
             return True
-        needed = [sum(name in self.names for name in SUBSCRIBERS['/' + topic.lstrip('/')])
-                  for topic in (CLOCK_TOPIC, JOINT_STATES_TOPIC, ODOM_TOPIC)] + [int(CONTROLLER in self.names)]
+        needed = ([readers(topic) for topic in (CLOCK_TOPIC, JOINT_STATES_TOPIC, ODOM_TOPIC)]
+                  + [int(CONTROLLER in self.names)] + [readers(topic) for topic in (ENERGY_TOPIC, ROLLING_FORCES_TOPIC)])
         return peers_matched(self.processes[self._process_of(SIMULATOR)].output(), needed)
 
     def _process_of(self, name: str) -> str:

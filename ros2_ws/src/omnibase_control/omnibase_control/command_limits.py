@@ -13,8 +13,8 @@ command ``[vx, vy, wz]`` (m/s, m/s, rad/s) and on the wheel-rate reference:
 
 Every limit may be ``math.inf`` (off). No ROS. The numpy functions (:func:`clip_velocity`,
 :class:`AccelerationLimiter`, :func:`scale_to_wheel_speed`) are the readable form; :func:`clipped_velocity`,
-:func:`limited_step` and :func:`scaled_to_wheel_speed` are the same arithmetic on plain floats, bit for bit,
-for the control loop (the tests compare them).
+:func:`limited_step` and :func:`scaled_to_wheel_speed` are the same limits on plain floats for the control
+loop, in IEEE operations of a fixed order (the tests hold them within round-off of the numpy form).
 """
 from __future__ import annotations
 
@@ -74,8 +74,8 @@ def _clip_norm(vector: Array, limit: float) -> Array:
 
 
 def _clip(value: float, limit: float) -> float:
-    """``value`` clipped to [-limit, limit]."""
-    return min(max(value, -limit), limit)
+    """``value`` clipped to [-limit, limit] (NaN stays NaN)."""
+    return limit if value > limit else -limit if value < -limit else value
 
 
 def clip_velocity(command: Array, limits: CommandLimits) -> Array:
@@ -127,14 +127,9 @@ def scale_to_wheel_speed(wheel_rates: Array, max_wheel_speed: float) -> tuple[Ar
 
 
 def planar_norm(x: float, y: float) -> float:
-    """``np.linalg.norm((x, y))`` bit for bit, at less cost.
-
-    numpy's norm is ``sqrt(dot(v, v))`` and its BLAS dot fuses the multiply-add
-    (``sqrt(fma(y, y, x * x))`` here), which Python's float arithmetic cannot reproduce; the same
-    dot is called instead.
-    """
-    vector = np.array((x, y))
-    return math.sqrt(vector.dot(vector))
+    """|(x, y)| as sqrt(x x + y y): IEEE operations in a fixed order, the same bits on every machine
+    (the reference's ``np.linalg.norm`` sums through BLAS, whose kernel is chosen per CPU)."""
+    return math.sqrt(x * x + y * y)
 
 
 def _clip_planar(x: float, y: float, limit: float) -> tuple[float, float]:

@@ -44,6 +44,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from omnibase_model.trigonometry import Heading
 from omnibase_msgs.msg import ControllerState, WheelTorqueCommand
 from omnibase_ros.contract import (CHASSIS_FRAME, CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, FIXED_FRAME,
                                    JOINT_STATES_TOPIC, ODOM_TOPIC, WHEEL_TORQUE_CMD_TOPIC, wheel_joint_names)
@@ -58,13 +59,13 @@ from .controller_messages import ControllerStateWriter, JointStateBytes, Odometr
 from .controller_parameters import (CONTROLLER_PARAMETERS, GAIN_NAMES, LIMIT_NAMES, base_parameters,
                                     change_problem, command_limits, pid_gains)
 from .gain_design import loop_summary
-from .inputs import TWIST, TWIST_STAMPED, JointStateReader, choose_cmd_vel_type, odometry_yaw
+from .inputs import TWIST, TWIST_STAMPED, JointStateReader, choose_cmd_vel_type, odometry_heading
 from .throttle import Throttle
 from .twist_messages import read_twist, read_twist_stamped
 from .velocity_commands import VelocityCommand
 from .wheel_controller import CommandStatus, ControlStep, WheelController
 
-__all__ = ['ODOM_MATCHED', 'ControllerNode', 'main']
+__all__ = ['ODOM_MATCHED', 'OUTPUTS_MATCHED', 'ControllerNode', 'main']
 
 _THROTTLE = 2.0  # s between repeats of one warning
 _GRAPH_POLL = 0.2  # s, wall: cmd_vel publisher types and counts
@@ -77,6 +78,9 @@ _SHUTDOWN_GRACE = 0.2  # s, wall: the last zero torque's readers get to take it
 _STATE_DEPTH = 100  # joint_states and odom history: bunched states are each taken; a longer backlog is lost
 ODOM_MATCHED = 'lockstep: {} odom publisher(s) matched'
 """The controller's log line (lockstep) when its count of matched odom publishers changes."""
+OUTPUTS_MATCHED = 'lockstep: {} wheel_torque_cmd and {} controller_state subscriber(s) matched'
+"""The controller's log line (lockstep) when the readers its outputs matched change: an orchestrator
+that records or compares them resumes the simulator once its own readers are counted here."""
 
 
 class ControllerNode(Node):
@@ -119,12 +123,13 @@ class ControllerNode(Node):
         self._read_cmd_vel = read_twist_stamped  # of the type subscribed to
         self._cmd_type: str | None = None
 
-        self._phi: float | None = None  # yaw from odom (rad)
+        self._heading: Heading | None = None  # (cos, sin) of the yaw from odom
         self._odom_stamp: int | None = None
         self._status = CommandStatus.NONE
         self._last_torque = self._torque_bytes.pack(0, _ZERO)
         self._gate_publishers = 0
         self._odom_publishers = 0
+        self._output_readers = (0, 0)
 
         fixed_type = _FIXED_TYPES.get(v['cmd_vel_type'])
         if fixed_type is not None:
@@ -200,6 +205,10 @@ class ControllerNode(Node):
                 self._odom_publishers = count
                 self.get_logger().info(ODOM_MATCHED.format(count)
                                        + (': each joint state waits for its odom' if count else ''))
+            readers = (self._torque_pub.get_subscription_count(), self._state_pub.get_subscription_count())
+            if readers != self._output_readers:
+                self._output_readers = readers
+                self.get_logger().info(OUTPUTS_MATCHED.format(*readers))
 
     def _stamped_publishers(self) -> int:
         """Publishers of the stamped cmd_vel this node listens to (0 unless subscribed as TwistStamped)."""
@@ -259,11 +268,11 @@ class ControllerNode(Node):
     def _on_odom(self, data: bytes) -> None:
         try:
             stamp, orientation = self._odom_bytes.read(data)
-            phi = odometry_yaw(orientation)
+            heading = odometry_heading(orientation)
         except ValueError as error:
             self._warn('odom', f'odom ignored: {error}')
             return
-        self._phi, self._odom_stamp = phi, stamp
+        self._heading, self._odom_stamp = heading, stamp
         if self._lockstep:
             self._timing.try_answer()
 
@@ -290,10 +299,10 @@ class ControllerNode(Node):
     # ------------------------------------------------------------------ output
 
     def _control(self, rates: Sequence[float], stamp: int, dt: float) -> None:
-        self._publish(self._core.step(rates, self._now_ns(), self._phi, dt), rates, stamp)
+        self._publish(self._core.step(rates, self._now_ns(), self._heading, dt), rates, stamp)
 
     def _redo(self, rates: Sequence[float], stamp: int) -> None:
-        step = self._core.restep(self._now_ns(), self._phi)
+        step = self._core.restep(self._now_ns(), self._heading)
         if step is not None:
             self._publish(step, rates, stamp)
 

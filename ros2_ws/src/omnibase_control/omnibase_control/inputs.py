@@ -1,4 +1,4 @@
-"""Reading the controller's input messages: joint states, odom yaw, and which cmd_vel type to take.
+"""Reading the controller's input messages: joint states, the odom heading, and which cmd_vel type to take.
 
 Duck-typed on the message fields, so the functions are tested with real messages but need no node.
 """
@@ -8,9 +8,9 @@ import math
 from collections.abc import Iterable, Sequence
 from typing import NamedTuple
 
-from omnibase_ros.conversions import all_finite, quaternion_to_yaw
+from omnibase_model.trigonometry import Heading, heading_from_quaternion
 
-__all__ = ['TWIST', 'TWIST_STAMPED', 'JointStateReader', 'choose_cmd_vel_type', 'odometry_yaw']
+__all__ = ['TWIST', 'TWIST_STAMPED', 'JointStateReader', 'choose_cmd_vel_type', 'odometry_heading']
 
 TWIST = 'geometry_msgs/msg/Twist'
 TWIST_STAMPED = 'geometry_msgs/msg/TwistStamped'
@@ -65,13 +65,17 @@ class _Quaternion(NamedTuple):
     w: float
 
 
-def odometry_yaw(orientation: Sequence[float]) -> float:
-    """Yaw (rad) of the odom orientation (x, y, z, w); ValueError unless it is a finite unit quaternion."""
+def odometry_heading(orientation: Sequence[float]) -> Heading:
+    """The heading (cos, sin of the yaw) of the odom orientation (x, y, z, w), without an arctangent;
+    ValueError unless it is a finite unit quaternion with a yaw."""
     q = _Quaternion(*orientation)
-    norm = math.fsum(v * v for v in q) if all_finite(q) else math.nan
+    norm = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w
     if not abs(norm - 1.0) < _UNIT_TOLERANCE:  # also NaN, Inf and overflow
         raise ValueError(f'odom pose.pose.orientation {tuple(q)} is not a unit quaternion')
-    return quaternion_to_yaw(q)
+    try:
+        return heading_from_quaternion(*q)
+    except ValueError:
+        raise ValueError(f'odom pose.pose.orientation {tuple(q)} has no yaw (the x axis is vertical)') from None
 
 
 def choose_cmd_vel_type(current: str | None, publisher_types: Iterable[str]) -> str | None:

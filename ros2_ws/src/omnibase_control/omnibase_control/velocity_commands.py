@@ -13,7 +13,7 @@ import math
 import numbers
 from typing import NamedTuple
 
-from omnibase_ros.contract import CHASSIS_FRAME, FIXED_FRAME
+from .command_limits import planar_norm
 
 __all__ = ['CommandBuffer', 'Refusal', 'VelocityCommand', 'command_problem',
            'velocity_problem']
@@ -59,7 +59,7 @@ def velocity_problem(velocity: tuple[float, float, float], reject_linear: float,
         finite = False
     if not finite:
         return Refusal('non-finite', f'{list(velocity)} contains NaN or Inf')
-    speed = math.hypot(velocity[0], velocity[1])
+    speed = planar_norm(velocity[0], velocity[1])
     if speed > reject_linear:
         return Refusal('too fast', f'linear speed {speed:.3g} m/s is above reject_linear_velocity = '
                                    f'{reject_linear:g} m/s')

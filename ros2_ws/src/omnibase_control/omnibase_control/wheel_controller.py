@@ -13,12 +13,14 @@ One :meth:`WheelController.step` does what the controller node does per control 
 Speed: a step is the control loop's hot path, so it runs on plain floats (a few microseconds):
 inputs are checked once where they enter (:meth:`~WheelController.submit`, the ``set_*`` methods,
 the bound checks at the top of :meth:`~WheelController.step`), nothing is validated or rebuilt per
-step, and V uses the diagonal of the constant M. Two numpy calls stay, because the floats must
-equal those of the readable numpy form bit for bit (CI replays recorded runs bit for bit) and
-numpy's BLAS fuses multiply-adds there, which Python floats cannot: :math:`E\eta` (one ``@``) and
-the planar norms of the limits (:func:`~omnibase_control.command_limits.planar_norm`).
-:class:`ReferenceWheelController` is that numpy form (the model's functions composed as written);
-the tests compare the two.
+step, and V uses the diagonal of the constant M.
+
+Bits: every operation of a step is a +, -, *, / or square root of Python floats in the order
+written, and the pose enters as its :class:`~omnibase_model.trigonometry.Heading` (cos, sin), taken
+from the odometry quaternion without an arctangent: no BLAS, no numpy reduction, no C library sine.
+A recorded run therefore replays to the same bits on any CPU. :class:`ReferenceWheelController` is
+the readable numpy form (the model's functions composed as written); the tests hold the two
+within a stated tolerance.
 
 State that cannot be poisoned (each rule applies to both forms):
 
@@ -45,6 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from omnibase_model.derived_constants import DerivedConstants
+from omnibase_model.trigonometry import Heading
 from omnibase_model.kinematics import chassis_to_world, wheel_rates_to_chassis, world_to_chassis
 from omnibase_model.exceptions import ParameterError
 from omnibase_model.newton import momentum_from_twist
@@ -69,6 +72,7 @@ MAX_DT = 0.1
 """Default longest step (s) integrated as it is; a longer one is a stall (see the module docstring)."""
 
 _ZERO: Triple = (0.0, 0.0, 0.0)
+_NORTH = Heading(1.0, 0.0)
 
 
 class CommandStatus(enum.Enum):
@@ -111,16 +115,25 @@ def _positive_finite(name: str, value: float) -> float:
     return float(value)
 
 
-def _to_chassis(phi: float, qdot: Triple) -> Triple:
-    """eta = R(q) qdot (1): ``world_to_chassis`` on floats, bit for bit (numpy's sum starts from 0.0)."""
-    c, s = math.cos(phi), math.sin(phi)
-    return (0.0 + c * qdot[0]) + s * qdot[1], (0.0 - s * qdot[0]) + c * qdot[1], 0.0 + qdot[2]
+def _usable(heading: object) -> bool:
+    """Whether ``heading`` is two finite floats (cos, sin)."""
+    try:
+        c, s = heading  # type: ignore[misc]
+        return math.isfinite(c) and math.isfinite(s)
+    except (TypeError, ValueError):
+        return False
 
 
-def _to_world(phi: float, eta: Triple) -> Triple:
-    """qdot = R(q)^T eta (1): ``chassis_to_world`` on floats, bit for bit."""
-    c, s = math.cos(phi), math.sin(phi)
-    return (0.0 + c * eta[0]) - s * eta[1], (0.0 + s * eta[0]) + c * eta[1], 0.0 + eta[2]
+def _to_chassis(heading: Heading, qdot: Triple) -> Triple:
+    """eta = R(q) qdot (1) for the heading (cos phi, sin phi)."""
+    c, s = heading
+    return c * qdot[0] + s * qdot[1], c * qdot[1] - s * qdot[0], qdot[2]
+
+
+def _to_world(heading: Heading, eta: Triple) -> Triple:
+    """qdot = R(q)^T eta (1) for the heading (cos phi, sin phi)."""
+    c, s = heading
+    return c * eta[0] - s * eta[1], s * eta[0] + c * eta[1], eta[2]
 
 
 class WheelController:
@@ -177,8 +190,6 @@ class WheelController:
                                     derivative_time_constant=derivative_time_constant)
         self.constants = DerivedConstants.of(params)
         """E, E^-1 and the diagonal of the constant M (8) the float form reads."""
-        self._wheel_matrix_t = np.array(self.constants.wheel_rows).T  # the operand of chassis_to_wheel_rates (1)
-        self._eta_buffer, self._omega_buffer = np.zeros(3), np.zeros(3)  # E eta in place, as numpy rounds it
         self._buffer = CommandBuffer()
         self._limited: Triple = _ZERO
         self._limiter_frame = CHASSIS_FRAME
@@ -268,14 +279,14 @@ class WheelController:
         self._buffer.add(command)
         return None
 
-    def _target(self, now_ns: int, phi: float | None) -> tuple[str, Triple, CommandStatus]:
+    def _target(self, now_ns: int, heading: Heading | None) -> tuple[str, Triple, CommandStatus]:
         """Frame, velocity target (before the limits) and status of the command holding at ``now_ns``."""
         command = self._buffer.latest_at(now_ns)
         if command is None:
             return self._limiter_frame, _ZERO, CommandStatus.NONE
         if (now_ns - command.stamp_ns) * 1e-9 > self.command_timeout:
             return self._limiter_frame, _ZERO, CommandStatus.TIMED_OUT
-        if command.frame == FIXED_FRAME and phi is None:
+        if command.frame == FIXED_FRAME and heading is None:
             return self._limiter_frame, _ZERO, CommandStatus.NO_POSE
         return command.frame, command.velocity, CommandStatus.ACTIVE
 
@@ -294,38 +305,39 @@ class WheelController:
             return measured, dt, f'dt = {dt!r} s: must be > 0'
         return measured, dt, None
 
-    def step(self, measured_rates: ArrayLike, now_ns: int, phi: float | None, dt: float) -> ControlStep:
-        """One control period of ``dt`` s at time ``now_ns`` with the measured Omega_r and yaw ``phi``.
+    def step(self, measured_rates: ArrayLike, now_ns: int, heading: Heading | None, dt: float) -> ControlStep:
+        """One control period of ``dt`` s at time ``now_ns`` with the measured Omega_r and the ``heading``.
 
-        ``phi`` (rad) is needed for fixed-frame commands; None (or a non-finite value) when no pose
-        is known. Bad data gives a step with zero torque and a ``fault``, never an exception.
+        ``heading`` (cos phi, sin phi of the yaw) is needed for fixed-frame commands; None (or a
+        non-finite value) when no pose is known. Bad data gives a step with zero torque and a
+        ``fault``, never an exception.
         """
-        if phi is not None and not (isinstance(phi, (int, float)) and math.isfinite(phi)):
-            phi = None
+        if heading is not None and not _usable(heading):
+            heading = None
         self._redo = (self._saved_state(), measured_rates, dt)
         measured, dt, fault = self._inputs(measured_rates, dt)
         if fault is not None:
             self._pid.forget_previous_sample()
-            return self._zero_step(now_ns, phi, fault)
+            return self._zero_step(now_ns, heading, fault)
         used_dt = dt
         if dt > self._max_dt:  # a stall
             used_dt = self._max_dt
             self._pid.forget_previous_sample()
-        frame, target, status = self._target(now_ns, phi)
-        command, reference, factor = self._reference(frame, target, phi, used_dt)
+        frame, target, status = self._target(now_ns, heading)
+        command, reference, factor = self._reference(frame, target, heading, used_dt)
         output = self._pid.update(measured, reference, used_dt)
-        v = self._lyapunov(output, measured, phi)
+        v = self._lyapunov(output, measured, heading)
         t1, t2, t3 = output.torque
         d1, d2, d3 = output.derivative
         if not math.isfinite(v + t1 + t2 + t3 + d1 + d2 + d3):
             self.reset()
-            return self._zero_step(now_ns, phi, f'non-finite or overflowing control state (measured '
+            return self._zero_step(now_ns, heading, f'non-finite or overflowing control state (measured '
                                    f'{list(measured)}, reference {list(reference)}): controller reset')
         rate = 0.0 if self._previous_v is None else (v - self._previous_v) / dt
         self._previous_v = v
         return ControlStep(command, reference, output, v, rate, status, factor)
 
-    def restep(self, now_ns: int, phi: float | None) -> ControlStep | None:
+    def restep(self, now_ns: int, heading: Heading | None) -> ControlStep | None:
         """The latest step again, from the state before it and with the commands held at ``now_ns``.
 
         A command that arrived after a step acts at once (on that step's measurement and dt) instead
@@ -336,7 +348,7 @@ class WheelController:
             return None
         state, measured_rates, dt = self._redo
         self._restore(state)
-        return self.step(measured_rates, now_ns, phi, dt)
+        return self.step(measured_rates, now_ns, heading, dt)
 
     def _saved_state(self) -> tuple:
         """What a step changes: the PID state, the limited command and its frame, the previous V."""
@@ -346,38 +358,39 @@ class WheelController:
         pid, self._limited, self._limiter_frame, self._previous_v = state
         self._pid.restore(pid)
 
-    def _zero_step(self, now_ns: int, phi: float | None, fault: str) -> ControlStep:
+    def _zero_step(self, now_ns: int, heading: Heading | None, fault: str) -> ControlStep:
         """Zero torque and no reference for this step, with the reason."""
-        status = self._target(now_ns, phi)[2]
+        status = self._target(now_ns, heading)[2]
         output = PidOutput(_ZERO, _ZERO, _ZERO, _ZERO, (False, False, False))
         v = 0.0 if self._previous_v is None else self._previous_v
         return ControlStep(_ZERO, _ZERO, output, v, 0.0, status, 1.0, fault)
 
-    def _reference(self, frame: str, target: Triple, phi: float | None, dt: float) -> tuple[Triple, Triple, float]:
+    def _reference(self, frame: str, target: Triple, heading: Heading | None,
+                   dt: float) -> tuple[Triple, Triple, float]:
         """(eta*, Omega_r*, wheel-speed factor) of this step; the limiter's state follows frame changes."""
         limits = self.limits
-        if frame != self._limiter_frame and phi is not None:
+        if frame != self._limiter_frame and heading is not None:
             convert = _to_world if frame == FIXED_FRAME else _to_chassis
-            self._limited = convert(phi, self._limited)  # (1)
+            self._limited = convert(heading, self._limited)  # (1)
             self._limiter_frame = frame
         limited = self._limited = limited_step(self._limited, clipped_velocity(target, limits), dt, limits)
         if self._limiter_frame == FIXED_FRAME:  # only reached once a pose is known
-            limited = _to_chassis(phi if phi is not None else 0.0, limited)  # (3): G^T qdot = E R qdot
-        eta, omega = self._eta_buffer, self._omega_buffer
-        eta[0], eta[1], eta[2] = limited
-        w1, w2, w3 = np.dot(eta, self._wheel_matrix_t, out=omega).tolist()  # E eta (1), BLAS as in the reference
-        (w1, w2, w3), factor = scaled_to_wheel_speed((w1, w2, w3), limits.max_wheel_speed)
+            limited = _to_chassis(heading or _NORTH, limited)  # (3): G^T qdot = E R qdot
+        vx, vy, wz = limited
+        (a, b, c), (d, e, f), (g, h, i) = self.constants.wheel_rows
+        omega = ((vx * a + vy * b) + wz * c, (vx * d + vy * e) + wz * f, (vx * g + vy * h) + wz * i)  # E eta (1)
+        (w1, w2, w3), factor = scaled_to_wheel_speed(omega, limits.max_wheel_speed)
         (a, b, c), (d, e, f), (g, h, i) = self.constants.inverse_rows
-        command = (a * w1 + b * w2 + c * w3, d * w1 + e * w2 + f * w3, g * w1 + h * w2 + i * w3)  # E^-1 (1)
+        command = ((w1 * a + w2 * b) + w3 * c, (w1 * d + w2 * e) + w3 * f, (w1 * g + w2 * h) + w3 * i)  # E^-1 (1)
         return command, (w1, w2, w3), factor
 
-    def _lyapunov(self, output: PidOutput, measured: Triple, phi: float | None) -> float:
+    def _lyapunov(self, output: PidOutput, measured: Triple, heading: Heading | None) -> float:
         r"""V of Sec. IV in closed form, the kinetic term for the diagonal M (8), (19):
         :math:`p^T M^{-1} p = \dot q^T M \dot q = m_{11}(v_x^2 + v_y^2) + m_{33}\omega^2` with the
         chassis twist :math:`E^{-1}\Omega_r` (R drops out)."""
         w1, w2, w3 = measured
         (a, b, c), (d, e, f), (g, h, i) = self.constants.inverse_rows
-        vx, vy, w = a * w1 + b * w2 + c * w3, d * w1 + e * w2 + f * w3, g * w1 + h * w2 + i * w3  # (1)
+        vx, vy, w = (w1 * a + w2 * b) + w3 * c, (w1 * d + w2 * e) + w3 * f, (w1 * g + w2 * h) + w3 * i  # (1)
         gains, m11, m33 = self._pid.gains, self.constants.m11, self.constants.m33
         k1, k2, k3 = gains.ki
         c1, c2, c3 = gains.kd
@@ -414,20 +427,23 @@ class ReferenceWheelController(WheelController):
         super()._restore(base)
         self._limiter.reset(limited)
 
-    def _reference(self, frame: str, target: Triple, phi: float | None, dt: float) -> tuple[Array, Array, float]:
-        if frame != self._limiter_frame and phi is not None:
+    def _reference(self, frame: str, target: Triple, heading: Heading | None,
+                   dt: float) -> tuple[Array, Array, float]:
+        phi = math.atan2(heading.sin, heading.cos) if heading is not None else 0.0
+        if frame != self._limiter_frame and heading is not None:
             convert = chassis_to_world if frame == FIXED_FRAME else world_to_chassis
             self._limiter.reset(convert(phi, self._limiter.output))  # (1)
             self._limiter_frame = frame
         limited = self._limiter.update(clip_velocity(np.array(target), self.limits), dt, self.limits)
         if self._limiter_frame == FIXED_FRAME:
-            reference = reference_from_world(self.params, phi if phi is not None else 0.0, limited)  # (3)
+            reference = reference_from_world(self.params, phi, limited)  # (3)
         else:
             reference = reference_from_chassis(self.params, limited)  # (3) with G^T qdot = E eta
         reference, factor = scale_to_wheel_speed(reference, self.limits.max_wheel_speed)
         return wheel_rates_to_chassis(self.params, reference), reference, factor
 
-    def _lyapunov(self, output: PidOutput, measured: Triple, phi: float | None) -> float:
+    def _lyapunov(self, output: PidOutput, measured: Triple, heading: Heading | None) -> float:
+        phi = math.atan2(heading.sin, heading.cos) if heading is not None else 0.0
         eta = wheel_rates_to_chassis(self.params, measured)  # (1)
-        momentum = momentum_from_twist(self.params, phi or 0.0, eta)  # (19)
+        momentum = momentum_from_twist(self.params, phi, eta)  # (19)
         return lyapunov(self.params, self.gains, output.integral, output.error, momentum)

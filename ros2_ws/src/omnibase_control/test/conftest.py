@@ -8,7 +8,7 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 
-from omnibase_model import BaseParameters, MidpointIntegrator, chassis_to_wheel_rates, world_to_chassis
+from omnibase_model import BaseParameters, MidpointIntegrator, chassis_to_wheel_rates, heading, world_to_chassis
 
 PHYSICS_RATE = 1000
 """Hz: the plant steps five times per 200 Hz control period, the torque held (as the simulator does)."""
@@ -60,7 +60,8 @@ class OfflineLoop:
             now = self.now_ns
             if command is not None and (cmd := command(now)) is not None:
                 self.controller.submit(cmd, now)
-            step = self.controller.step(plant_wheel_rates(self.params, self.state), now, self.state[2], self.dt)
+            step = self.controller.step(plant_wheel_rates(self.params, self.state), now, heading(self.state[2]),
+                                        self.dt)
             samples.append(Sample(now * 1e-9, list(self.state), step))
             u = [0.0, 0.0, 0.0, *step.pid.torque]
             for _ in range(self.substeps):
@@ -163,18 +164,22 @@ class LockstepPlant:
         self._joint_pub.publish(joints)
 
     def advance(self, periods: int, on_clock=None, timeout: float = 10.0) -> None:
-        """Run ``periods`` lockstep periods; the first one re-sends its state until it is answered."""
+        """Run ``periods`` lockstep periods; the first one re-sends its state until it is answered (the
+        controller may not have matched this node's writers yet), the others wait up to ``timeout`` s."""
         from ros_harness import spin_until
         for _ in range(periods):
             t = self.t_ns
-            deadline_ok = False
-            for _attempt in range(int(timeout / 0.5)):
+            if self.history:
                 self.publish_state(on_clock)
-                if spin_until(self.node, lambda: t in self.torques, 0.5):
-                    deadline_ok = True
-                    break
-                assert not self.history, f'no torque command stamped {t * 1e-9:.3f} s'
-            assert deadline_ok, f'no torque command stamped {t * 1e-9:.3f} s within {timeout} s'
+                answered = spin_until(self.node, lambda: t in self.torques, timeout)
+            else:
+                answered = False
+                for _attempt in range(int(timeout / 0.5)):
+                    self.publish_state(on_clock)
+                    if spin_until(self.node, lambda: t in self.torques, 0.5):
+                        answered = True
+                        break
+            assert answered, f'no torque command stamped {t * 1e-9:.3f} s within {timeout} s'
             torque = self.torques[t]
             self.history.append((t, list(self.state), torque))
             for _ in range(self.substeps):

@@ -58,11 +58,16 @@ def test_limits_refuse_non_positive_values(field, value) -> None:
         CommandLimits(**{field: value})
 
 
-# ------------------------------------------------------------------ the float forms, bit for bit
+# ------------------------------------------------------------------ the float forms against the numpy forms
+
+ROUND_OFF = 1e-14
+"""Relative: the float forms and the numpy forms are the same limits, rounded in other orders."""
 
 
-def _bits(values) -> bytes:
-    return np.asarray(values, dtype=float).tobytes()
+def _close(fast, reference) -> None:
+    reference = np.asarray(reference, dtype=float)
+    np.testing.assert_allclose(fast, reference, rtol=ROUND_OFF,
+                               atol=ROUND_OFF * float(np.max(np.abs(reference), initial=1e-300)))
 
 
 def _vectors(rng: np.random.Generator, count: int) -> np.ndarray:
@@ -73,13 +78,16 @@ def _vectors(rng: np.random.Generator, count: int) -> np.ndarray:
     return values
 
 
-def test_planar_norm_is_numpys_norm_bit_for_bit() -> None:
+def test_planar_norm_is_within_an_ulp_of_the_exact_norm() -> None:
+    """sqrt(x x + y y) against the norm in exact rational arithmetic (rounded once at the end)."""
+    from fractions import Fraction
     rng = np.random.default_rng(30)
-    for row in _vectors(rng, 20000):
-        assert _bits(planar_norm(row[0], row[1])) == _bits(np.linalg.norm(row[:2]))  # a view, as the limits take it
+    for x, y in _vectors(rng, 5000)[:, :2].tolist():
+        exact = math.sqrt(float(Fraction(x) ** 2 + Fraction(y) ** 2))  # one rounding of the sum, one of the root
+        assert abs(planar_norm(x, y) - exact) <= math.ulp(exact)
 
 
-def test_float_limits_equal_the_numpy_limits_bit_for_bit() -> None:
+def test_float_limits_agree_with_the_numpy_limits() -> None:
     """clipped_velocity, limited_step and scaled_to_wheel_speed against their numpy forms, with limits
     at the scale of the values (clipping and limiting active about half the time, and near the edge)."""
     rng = np.random.default_rng(31)
@@ -89,14 +97,18 @@ def test_float_limits_equal_the_numpy_limits_bit_for_bit() -> None:
         for target in _vectors(rng, 50):
             dt = float(rng.choice([0.005, 0.01, 0.1]))
             clipped = clip_velocity(target, limits)
-            assert _bits(clipped_velocity(tuple(target.tolist()), limits)) == _bits(clipped)
+            _close(clipped_velocity(tuple(target.tolist()), limits), clipped)
             expected = limiter.update(clipped, dt, limits)
             output = limited_step(output, tuple(clipped.tolist()), dt, limits)
-            assert _bits(output) == _bits(expected)
+            _close(output, expected)
+            limiter.reset(np.array(output))  # each form from the same state: no drift of round-off
             scaled, factor = scale_to_wheel_speed(target, limits.max_wheel_speed)
             got, got_factor = scaled_to_wheel_speed(tuple(target.tolist()), limits.max_wheel_speed)
-            assert _bits(got) == _bits(scaled) and got_factor == factor
+            _close(got, scaled)
+            assert got_factor == factor  # the same max and one division
     edge = CommandLimits(max_linear_velocity=0.5)
     for scale in (1.0 - 1e-16, 1.0, 1.0 + 1e-16, 0.999, 1.001):  # at the shortcut's margin and the limit
         command = np.array([0.3, 0.4, 0.0]) * scale
-        assert _bits(clipped_velocity(tuple(command.tolist()), edge)) == _bits(clip_velocity(command, edge))
+        clipped = clipped_velocity(tuple(command.tolist()), edge)
+        _close(clipped, clip_velocity(command, edge))
+        assert math.hypot(clipped[0], clipped[1]) <= 0.5 * (1.0 + 2e-16)

@@ -14,7 +14,7 @@ import pytest
 from omnibase_control.velocity_commands import VelocityCommand
 from omnibase_control.control_timing import ControlTiming
 from omnibase_control.wheel_controller import WheelController
-from omnibase_model import MidpointIntegrator
+from omnibase_model import MidpointIntegrator, heading
 
 MS = 1_000_000
 PERIOD = 0.005
@@ -229,7 +229,7 @@ def _closed_loop(params, settings, delivery_delay) -> np.ndarray:
     controller = WheelController(params, **settings)
     timing = ControlTiming(lockstep=False, period=PERIOD, state_timeout=TIMEOUT, backlog=10, lockstep_timeout=2.0,
                            monotonic=lambda: 0.0, control=lambda rates, stamp, dt: answers.append(
-                               controller.step(rates, stamp, state[2], dt).pid.torque),
+                               controller.step(rates, stamp, heading(state[2]), dt).pid.torque),
                            redo=lambda rates, stamp: None, stop=lambda: None, reset=controller.reset, repeat=lambda: None,
                            missing=lambda stamp: [], warn=lambda key, text: None, info=lambda text: None)
     integrator = MidpointIntegrator(params, 0.001)

@@ -16,6 +16,7 @@ from numpy.testing import assert_allclose
 rclpy = pytest.importorskip('rclpy')
 from geometry_msgs.msg import Twist, TwistStamped  # noqa: E402
 from omnibase_msgs.msg import WheelTorqueCommand  # noqa: E402
+from rclpy.duration import Duration  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
@@ -92,8 +93,9 @@ def test_timeout_brakes_and_nan_inf_are_ignored(test_node, controller, lockstep_
     assert spin_until(test_node, lambda: publisher.get_subscription_count() > 0), 'cmd_vel is not matched'
 
     def bad_values_after_a_good_one(t: int) -> None:
-        if t == 0:
+        if t == 0:  # in the controller's reader before the state of t = 0 goes out
             publisher.publish(twist(0.3, 0.0, 0.0))
+            assert publisher.wait_for_all_acked(Duration(seconds=10.0)), 'the controller did not take the Twist'
         elif t in (50_000_000, 100_000_000):
             publisher.publish(twist(math.nan if t == 50_000_000 else 0.0, 0.0, math.inf))
         elif t == 150_000_000:
@@ -101,7 +103,8 @@ def test_timeout_brakes_and_nan_inf_are_ignored(test_node, controller, lockstep_
 
     plant.advance(100, on_clock=bad_values_after_a_good_one)  # 0.5 s: the command holds
     assert_allclose(plant.twist(), [0.3, 0.0, 0.0], atol=0.003)
-    assert 'NaN or Inf' in process.output() and 'above reject_linear_velocity' in process.output()
+    assert output_waiter(process, 'NaN or Inf') and output_waiter(process, 'above reject_linear_velocity'), \
+        process.output()
     plant.advance(300)
     assert output_waiter(process, 'cmd_vel timed out'), process.output()
     states = plant.controller_states
@@ -109,11 +112,11 @@ def test_timeout_brakes_and_nan_inf_are_ignored(test_node, controller, lockstep_
     held = [stamp(m) for m in states if m.command.linear.x == pytest.approx(0.3, abs=1e-12)]
     braking = next(m for m in states if stamp(m) > held[0] and m.command.linear.x < 0.3 - 1e-12)
     # The Twist is stamped with the latest joint state's stamp when it arrives (0 before the first),
-    # a period before the first step that uses it (DDS may deliver it some periods after t = 0 under
-    # load), and held while its age is at most cmd_vel_timeout.
+    # a period before the first step that uses it, and held while its age is at most cmd_vel_timeout.
+    # It arrived before the state of t = 0 (acknowledged): stamped 0, used at 0 or 0.005 s.
     first_use = next(stamp(m) for m in states if m.command.linear.x > 0.0)
     given = max(0.0, first_use - 0.005)
-    assert given < 0.1
+    assert given == 0.0, first_use
     assert max(held) == pytest.approx(given + 0.5) and stamp(braking) == pytest.approx(given + 0.505)  # age > 0.5 s
     assert braking.command.linear.x == pytest.approx(0.3 - 2.0 * 0.005)  # at max_linear_acceleration
     assert not any(states[-1].reference)
@@ -172,7 +175,9 @@ def test_shutdown_sends_one_zero_torque(test_node, controller, lockstep_plant) -
     plant = lockstep_plant()
     plant.wait_for_controller()
     plant.advance(40, on_clock=lambda t: publisher.publish(twist(0.3, 0.0, 0.0)))
-    assert spin_until(test_node, lambda: len(received) >= 40, 5.0)
+    last = plant.history[-1][0]  # by stamp: the answer of the last period, and every one before it, arrived
+    stamp = lambda m: m.header.stamp.sec * SECOND + m.header.stamp.nanosec  # noqa: E731
+    assert spin_until(test_node, lambda: any(stamp(m) == last for m in received.messages[-5:]), 5.0)
     before = len(received)
     assert process.stop(signal.SIGINT) == 0
     assert spin_until(test_node, lambda: len(received) > before, 5.0)
@@ -195,9 +200,8 @@ def test_missing_and_stale_joint_states_stop_the_torque_output(test_node, contro
     assert any(any(t.torque) for t in torques.messages)  # the PID works against the measured rates
     test_node.destroy_timer(timer)
     assert output_waiter(process, 'torque output stopped'), process.output()
-    spin_until(test_node, lambda: False, 0.5)
+    assert spin_until(test_node, lambda: list(torques.messages[-1].torque) == [0.0, 0.0, 0.0], 5.0)  # one zero command
     count = len(torques)
-    assert list(torques.messages[-1].torque) == [0.0, 0.0, 0.0]
     spin_until(test_node, lambda: False, 0.5)
     assert len(torques) == count  # silence after the one zero command
     joints.publish(JointState(name=['left', 'right'], velocity=[0.0, 0.0]))

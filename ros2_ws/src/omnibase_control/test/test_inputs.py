@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from omnibase_control.inputs import TWIST, TWIST_STAMPED, JointStateReader, choose_cmd_vel_type, odometry_yaw
+from omnibase_control.inputs import TWIST, TWIST_STAMPED, JointStateReader, choose_cmd_vel_type, odometry_heading
 from omnibase_control.throttle import Throttle
 
 NAMES = ['r1_wheel_1_joint', 'r1_wheel_2_joint', 'r1_wheel_3_joint']
@@ -36,14 +36,20 @@ def test_unusable_joint_states_are_named(names, velocity, words) -> None:
 @pytest.mark.parametrize('quaternion', [(0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1e308, 1e308), (0.0, 0.0, 3.4e38, 1.0),
                                         (math.nan, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.1), (5e-324, 0.0, 0.0, 0.5)],
                          ids=['zero', 'overflow', 'huge', 'nan', 'long', 'denormal-short'])
-def test_odometry_yaw_refuses_what_is_not_a_unit_quaternion(quaternion) -> None:
+def test_odometry_heading_refuses_what_is_not_a_unit_quaternion(quaternion) -> None:
     with pytest.raises(ValueError, match='pose.pose.orientation .* is not a unit quaternion'):
-        odometry_yaw(quaternion)
+        odometry_heading(quaternion)
 
 
-def test_odometry_yaw_of_a_unit_quaternion() -> None:
-    yaw = 2.5
-    assert odometry_yaw((0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))) == pytest.approx(yaw, abs=1e-15)
+def test_odometry_heading_refuses_a_quaternion_without_a_yaw() -> None:
+    with pytest.raises(ValueError, match='pose.pose.orientation .* has no yaw'):
+        odometry_heading((0.0, 0.5**0.5, 0.0, 0.5**0.5))  # pitched 90 degrees: the x axis vertical
+
+
+def test_odometry_heading_of_a_unit_quaternion() -> None:
+    for yaw in (2.5, -3.1, 0.0, 1e-9):
+        heading = odometry_heading((0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)))
+        assert heading == pytest.approx((math.cos(yaw), math.sin(yaw)), abs=2e-16)
 
 
 @pytest.mark.parametrize('current, publishers, chosen', [

@@ -14,10 +14,13 @@ from numpy.testing import assert_allclose
 from omnibase_control.command_limits import CommandLimits
 from omnibase_control.velocity_commands import VelocityCommand
 from omnibase_control.wheel_controller import CommandStatus, WheelController
-from omnibase_model import BaseParameters, DerivedConstants, chassis_to_wheel_rates, wheel_matrix
+from omnibase_model import BaseParameters, DerivedConstants, Heading, chassis_to_wheel_rates, heading
 from omnibase_model.pid import PidGains
 
 GAINS = PidGains(kp=0.7, ki=8.75, kd=0.002)
+NORTH = Heading(1.0, 0.0)
+ROUND_OFF = 1e-9
+"""The float form against the numpy form, relative: both are the same law, summed in other orders."""
 
 
 def hold(frame: str, velocity) -> callable:
@@ -103,16 +106,16 @@ def test_stale_nan_and_absurd_commands_are_refused(params, default_settings) -> 
                controller.submit(VelocityCommand(now, 'map', (0.1, 0.0, 0.0)), now)]
     assert [r.kind for r in refused] == ['stale', 'non-finite', 'too fast', 'frame']
     assert 'stamped 0.600 s ago' in refused[0].reason and 'neither' in refused[3].reason
-    step = controller.step(np.zeros(3), now, 0.0, 0.005)
+    step = controller.step(np.zeros(3), now, NORTH, 0.005)
     assert step.status is CommandStatus.NONE and np.all(np.asarray(step.reference) == 0.0)
     assert controller.submit(VelocityCommand(now - 400_000_000, 'base_link', (0.1, 0.0, 0.0)), now) is None
 
 
-@pytest.mark.parametrize('phi', [None, math.nan, math.inf, 'north'], ids=str)
-def test_fixed_frame_command_needs_the_pose(params, default_settings, phi) -> None:
+@pytest.mark.parametrize('pose', [None, (math.nan, 0.0), (0.0, math.inf), 'north', (1.0,), 0.3], ids=str)
+def test_fixed_frame_command_needs_the_pose(params, default_settings, pose) -> None:
     controller = WheelController(params, **default_settings)
     controller.submit(VelocityCommand(0, 'odom', (0.2, 0.0, 0.0)), 0)
-    assert controller.step(np.zeros(3), 0, phi, 0.005).status is CommandStatus.NO_POSE
+    assert controller.step(np.zeros(3), 0, pose, 0.005).status is CommandStatus.NO_POSE
 
 
 def test_strafe_while_spinning_follows_the_fixed_frame_velocity(params, default_settings, offline, plant) -> None:
@@ -133,7 +136,7 @@ def test_wheel_speed_limit_scales_the_reference_keeping_the_direction(params) ->
     controller = WheelController(params, GAINS, limits=limits)
     eta = np.array([0.5, 0.3, 1.0])  # wheel rates up to 21 rad/s
     controller.submit(VelocityCommand(0, 'base_link', tuple(eta)), 0)
-    step = controller.step(np.zeros(3), 0, 0.0, 0.005)
+    step = controller.step(np.zeros(3), 0, NORTH, 0.005)
     assert np.max(np.abs(step.reference)) == pytest.approx(10.0)
     assert_allclose(np.asarray(step.command) / step.wheel_speed_factor, eta, rtol=1e-12)  # same direction, shorter
     assert_allclose(step.reference, chassis_to_wheel_rates(params, step.command), rtol=1e-12)
@@ -180,11 +183,11 @@ def test_switching_command_frames_keeps_the_limited_command_continuous(params) -
     phi, dt = 1.2, 0.005
     for k in range(100):  # ramp to 0.3 m/s along base_link x
         controller.submit(VelocityCommand(k, 'base_link', (0.3, 0.0, 0.0)), k)
-        before = controller.step(np.zeros(3), k, phi, dt)
+        before = controller.step(np.zeros(3), k, heading(phi), dt)
     # the same motion expressed in odom: R^T (0.3, 0) = 0.3 (cos phi, sin phi)
     same = (0.3 * math.cos(phi), 0.3 * math.sin(phi), 0.0)
     controller.submit(VelocityCommand(100, 'odom', same), 100)
-    after = controller.step(np.zeros(3), 100, phi, dt)
+    after = controller.step(np.zeros(3), 100, heading(phi), dt)
     assert_allclose(after.reference, before.reference, atol=1e-12)
 
 
@@ -208,12 +211,20 @@ def _random_settings(rng: np.random.Generator) -> dict:
                 max_dt=0.05)
 
 
+def _close(fast, reference, where) -> None:
+    """Within ROUND_OFF of the numpy form, relative to the largest entry (a component may be near zero)."""
+    reference = np.asarray(reference, dtype=float)
+    assert_allclose(fast, reference, rtol=ROUND_OFF, atol=ROUND_OFF * float(np.max(np.abs(reference), initial=1e-300)),
+                    err_msg=str(where))
+
+
 @pytest.mark.parametrize('seed', range(8))
-def test_float_step_equals_the_numpy_reference_bit_for_bit(params, seed: int) -> None:
-    """WheelController against ReferenceWheelController (the model's numpy functions): torques, references
-    and PID outputs equal in every bit; eta* and V to round-off. Random commands in both frames (with exact
-    and negative zeros), gaps that time them out, phi given or None, frame changes of the limiter, dt
-    irregular and sometimes a stall, gain and limit changes."""
+def test_float_step_equals_the_numpy_reference_to_round_off(params, seed: int) -> None:
+    """WheelController against ReferenceWheelController (the model's numpy functions): statuses, faults and
+    saturation flags equal; torques, references, PID outputs, eta* and V within 1e-9 relative (round-off:
+    the float form takes the heading, the reference the yaw, and each sums in its own order). Random
+    commands in both frames (with exact and negative zeros), gaps that time them out, a pose given or
+    None, frame changes of the limiter, dt irregular and sometimes a stall, gain and limit changes."""
     from omnibase_control.wheel_controller import ReferenceWheelController
     rng = np.random.default_rng(200 + seed)
     settings = {**_random_settings(rng), 'anti_windup': seed % 2 == 0,
@@ -237,17 +248,20 @@ def test_float_step_equals_the_numpy_reference_bit_for_bit(params, seed: int) ->
         dt = float(rng.choice([0.005, 0.005, 0.01, 0.0031, 0.3]))
         now += round(dt * 1e9)
         phi += float(rng.normal()) * 0.1
-        pose = None if rng.random() < 0.05 else phi
+        pose = None if rng.random() < 0.05 else heading(phi)
         measured = rng.normal(size=3) * rng.choice([0.1, 3.0, 20.0])
         a, b = fast.step(measured, now, pose, dt), reference.step(measured, now, pose, dt)
         assert a.status is b.status and a.fault == b.fault is None
-        assert _bits(a.reference) == _bits(b.reference), k
+        _close(a.reference, b.reference, k)
         for name, x, y in zip(a.pid._fields, a.pid, b.pid):
-            assert _bits(x) == _bits(y), (name, k)
-        assert a.wheel_speed_factor == b.wheel_speed_factor
-        assert_allclose(a.command, b.command, rtol=1e-12, atol=1e-15)
-        assert a.lyapunov == pytest.approx(b.lyapunov, rel=1e-12, abs=1e-300)
-        assert a.lyapunov_rate == pytest.approx(b.lyapunov_rate, rel=1e-9, abs=1e-9 * max(1.0, abs(b.lyapunov)))
+            if name == 'saturated':
+                assert tuple(x) == tuple(y), k
+            else:
+                _close(x, y, (name, k))
+        assert a.wheel_speed_factor == pytest.approx(b.wheel_speed_factor, rel=1e-12)
+        _close(a.command, b.command, k)
+        assert a.lyapunov == pytest.approx(b.lyapunov, rel=1e-9, abs=1e-300)
+        assert a.lyapunov_rate == pytest.approx(b.lyapunov_rate, rel=1e-6, abs=1e-9 * max(1.0, abs(b.lyapunov)))
         saturated += any(a.pid.saturated)
         if rng.random() < 0.1:  # a command that came late: the step redone with it
             late = VelocityCommand(now, 'base_link', tuple(rng.normal(size=3).tolist()))
@@ -255,7 +269,8 @@ def test_float_step_equals_the_numpy_reference_bit_for_bit(params, seed: int) ->
             a, b = fast.restep(now, pose), reference.restep(now, pose)
             assert (a is None) == (b is None)
             if a is not None:
-                assert _bits(a.reference) == _bits(b.reference) and _bits(a.pid.torque) == _bits(b.pid.torque), k
+                _close(a.reference, b.reference, k)
+                _close(a.pid.torque, b.pid.torque, k)
     assert saturated > 20
 
 
@@ -267,7 +282,7 @@ def test_a_restep_gives_the_step_that_had_the_late_command_in_hand(params, seed:
     rng = np.random.default_rng(300 + seed)
     settings = _random_settings(rng)
     late, in_hand = WheelController(params, **settings), WheelController(params, **settings)
-    assert late.restep(0, 0.0) is None
+    assert late.restep(0, NORTH) is None
     now, phi, redone = 0, 0.2, 0
     for k in range(300):
         dt = float(rng.choice([0.005, 0.005, 0.0042, 0.3]))
@@ -279,13 +294,13 @@ def test_a_restep_gives_the_step_that_had_the_late_command_in_hand(params, seed:
         if rng.random() < 0.4:
             command = VelocityCommand(arrival, str(rng.choice(['base_link', 'odom'])),
                                       tuple((rng.normal(size=3) * 0.5).tolist()))
-        first = late.step(measured, now, phi, dt)
+        first = late.step(measured, now, heading(phi), dt)
         if command is None:
-            expected = in_hand.step(measured, now, phi, dt)
+            expected = in_hand.step(measured, now, heading(phi), dt)
             assert _bits(first.pid.torque) == _bits(expected.pid.torque), k
             continue
         assert late.submit(command, arrival) is None and in_hand.submit(command, arrival) is None
-        again, expected = late.restep(arrival, phi), in_hand.step(measured, arrival, phi, dt)
+        again, expected = late.restep(arrival, heading(phi)), in_hand.step(measured, arrival, heading(phi), dt)
         redone += 1
         assert again.status is expected.status and _bits(again.reference) == _bits(expected.reference), k
         for name, x, y in zip(again.pid._fields, again.pid, expected.pid):
@@ -293,13 +308,13 @@ def test_a_restep_gives_the_step_that_had_the_late_command_in_hand(params, seed:
         assert (again.lyapunov, again.lyapunov_rate) == (expected.lyapunov, expected.lyapunov_rate)
     assert redone > 80
     late.set_gains(settings['gains'])
-    assert late.restep(now, phi) is None
-    late.step((0.0, 0.0, 0.0), now, phi, 0.005)
+    assert late.restep(now, NORTH) is None
+    late.step((0.0, 0.0, 0.0), now, NORTH, 0.005)
     late.set_torque_limit(1.0)
-    assert late.restep(now, phi) is None
-    late.step((0.0, 0.0, 0.0), now, phi, 0.005)
+    assert late.restep(now, NORTH) is None
+    late.step((0.0, 0.0, 0.0), now, NORTH, 0.005)
     late.reset()
-    assert late.restep(now, phi) is None
+    assert late.restep(now, NORTH) is None
 
 
 # ------------------------------------------------------------------ state that cannot be poisoned
@@ -317,7 +332,7 @@ def _poisoned_step(controller, loop, rates) -> object:
     """One step on absurd measured rates, the torque held over one period, as OfflineLoop does."""
     now = loop.now_ns
     controller.submit(VelocityCommand(now, 'base_link', (0.3, 0.1, 0.5)), now)
-    step = controller.step(rates, now, loop.state[2], loop.dt)
+    step = controller.step(rates, now, heading(loop.state[2]), loop.dt)
     for _ in range(loop.substeps):
         loop.integrator.step(loop.state, [0.0, 0.0, 0.0, *step.pid.torque])
     loop.k += 1
@@ -354,10 +369,10 @@ def test_non_finite_step_resets_and_reports(params) -> None:
     """Every limit off and an absurd but finite command: E eta overflows; the step is zero, the state reset."""
     controller = WheelController(params, GAINS)
     controller.submit(VelocityCommand(0, 'base_link', (1e308, 1e308, 1e308)), 0)
-    step = controller.step((0.0, 0.0, 0.0), 0, 0.0, 0.005)
+    step = controller.step((0.0, 0.0, 0.0), 0, NORTH, 0.005)
     assert 'non-finite' in step.fault and step.pid.torque == (0.0, 0.0, 0.0)
     controller.submit(VelocityCommand(1, 'base_link', (0.1, 0.0, 0.0)), 1)
-    after = controller.step((0.0, 0.0, 0.0), 1, 0.0, 0.005)
+    after = controller.step((0.0, 0.0, 0.0), 1, NORTH, 0.005)
     assert after.fault is None and after.status is CommandStatus.ACTIVE
     assert_allclose(after.reference, chassis_to_wheel_rates(params, (0.1, 0.0, 0.0)), rtol=1e-12)
 
@@ -368,9 +383,9 @@ def test_non_finite_step_resets_and_reports(params) -> None:
                          ids=['two', 'string', 'none', 'dt-zero', 'dt-negative', 'dt-nan', 'dt-string', '3x1'])
 def test_malformed_step_inputs_give_a_fault_not_an_exception(params, default_settings, rates, dt) -> None:
     controller = WheelController(params, **default_settings)
-    step = controller.step(rates, 0, 0.0, dt)
+    step = controller.step(rates, 0, NORTH, dt)
     assert step.fault and step.pid.torque == (0.0, 0.0, 0.0)
-    assert controller.step((0.1, 0.2, 0.3), 5_000_000, 0.0, 0.005).fault is None
+    assert controller.step((0.1, 0.2, 0.3), 5_000_000, NORTH, 0.005).fault is None
 
 
 def test_absurd_gains_are_refused_and_the_old_ones_kept(params, default_settings) -> None:
@@ -396,7 +411,7 @@ def test_a_stall_costs_no_more_torque_than_its_tracking_error(params, default_se
     for _ in range(1500):  # 1.5 s of physics with zero torque while the controller is stopped
         loop.integrator.step(loop.state, [0.0] * 6)
     assert_allclose(plant[1](params, loop.state), (0.3, 0.1, 0.0), atol=1e-3)  # still tracking, no spin
-    step = controller.step(plant[2](params, loop.state), loop.now_ns + 1_500_000_000, loop.state[2], 1.505)
+    step = controller.step(plant[2](params, loop.state), loop.now_ns + 1_500_000_000, heading(loop.state[2]), 1.505)
     assert step.status is CommandStatus.TIMED_OUT and step.fault is None
     if max_dt > 1.505:
         assert any(step.pid.saturated) and max(map(abs, step.pid.torque)) == controller.torque_limit  # the spike
@@ -413,5 +428,4 @@ def test_the_float_form_reads_the_derived_constants() -> None:
     params = BaseParameters(wheel_radius=0.05, base_radius=0.2)
     controller = WheelController(params, GAINS)
     assert controller.constants == DerivedConstants.of(params)
-    np.testing.assert_array_equal(controller._wheel_matrix_t, wheel_matrix(params).T)
     assert not {'_inverse_rows', '_m11', '_m33'} & set(vars(controller))

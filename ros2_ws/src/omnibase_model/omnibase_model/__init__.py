@@ -6,8 +6,9 @@ summarised with its erratum in the repository's ``docs/model.md`` (M is computed
 definition). Which file holds what:
 
 ``kinematics.py``
-    Differential kinematics (1)-(3): R(q), E, G(q) = R^T E^T, Gdot; inverse kinematics from a
-    chassis-frame twist (E eta) and a fixed-frame velocity (G^T qdot), forward kinematics (E^-1).
+    Differential kinematics (1)-(3): the wheel layout (angle of wheel 1, axis signs; the paper's by
+    default), R(q), E, G(q) = R^T E^T, Gdot; inverse kinematics from a chassis-frame twist (E eta)
+    and a fixed-frame velocity (G^T qdot), forward kinematics (E^-1).
 ``newton.py``
     Formulation 1, Newton force balance (4)-(8): M from its definition, C, qddot and the
     traction forces F_r.
@@ -23,6 +24,9 @@ definition). Which file holds what:
 ``observables.py``
     The published quantities of one state (eta, Omega_r, H, port powers, lambda, F_r, F) in
     scalar closed form: the simulator's fast path of the port-Hamiltonian functions.
+``trigonometry.py``
+    Sine and cosine from IEEE basic operations (the same bits on every machine), and the heading
+    (cos, sin) of a yaw or of a quaternion without an arctangent.
 ``derived_constants.py``
     The constants derived from the parameters (diagonal of M, k, the rows of E and E^-1, ...)
     as floats, read by the integrators, the observables and the controller.
@@ -65,15 +69,19 @@ from .exceptions import InputError, OmnibaseError, ParameterError, StepRefusedEr
 from .integrators import BatchMidpointIntegrator, MidpointIntegrator, StepResult, rk4_step
 from .observables import Observation, StateReadout
 from .kinematics import (
+    WheelMount,
     chassis_to_wheel_rates,
     chassis_to_world,
     input_matrix,
     input_matrix_rate,
+    inverse_wheel_rows,
     rotation,
     rotation_derivative,
     wheel_matrix,
     wheel_matrix_inverse,
+    wheel_mounts,
     wheel_rates_to_chassis,
+    wheel_rows,
     world_to_chassis,
     world_to_wheel_rates,
 )
@@ -87,7 +95,7 @@ from .lagrange import (
     reduced_dynamics,
 )
 from .newton import NewtonResult, coriolis_matrix, friction_matrix, mass_matrix, momentum_from_twist, newton_dynamics
-from .base_parameters import BaseParameters
+from .base_parameters import PAPER_FIRST_WHEEL_ANGLE, BaseParameters
 from .pid import (
     MAX_GAINS,
     PidGains,
@@ -114,6 +122,7 @@ from .port_hamiltonian import (
     state_derivative,
     supplied_power,
 )
+from .trigonometry import SIN_COS_WORK_ROWS, Heading, heading, heading_from_quaternion, sin_cos, sin_cos_into
 from .validation import STATE_BOUND, as_array, as_vector, validate_input, validate_state, within_bound
 
 __all__ = [
@@ -126,6 +135,7 @@ __all__ = [
     'EffortSource',
     'Element',
     'Equations',
+    'Heading',
     'InputError',
     'Junction',
     'JunctionKind',
@@ -136,6 +146,7 @@ __all__ = [
     'NewtonResult',
     'Observation',
     'OmnibaseError',
+    'PAPER_FIRST_WHEEL_ANGLE',
     'ParameterError',
     'PidGains',
     'PidOutput',
@@ -148,12 +159,14 @@ __all__ = [
     'ResidualSinkResult',
     'Resistor',
     'RollingForces',
+    'SIN_COS_WORK_ROWS',
     'STATE_BOUND',
     'ScalarWheelVelocityPid',
     'StateReadout',
     'StepRefusedError',
     'StepResult',
     'Storage',
+    'WheelMount',
     'WheelVelocityPid',
     'as_array',
     'as_vector',
@@ -172,10 +185,13 @@ __all__ = [
     'friction_matrix',
     'hamiltonian',
     'hamiltonian_gradient',
+    'heading',
+    'heading_from_quaternion',
     'input_matrix',
     'input_matrix_ph',
     'input_matrix_rate',
     'interconnection_matrix',
+    'inverse_wheel_rows',
     'lagrange_kkt',
     'lyapunov',
     'lyapunov_rate',
@@ -191,6 +207,8 @@ __all__ = [
     'rolling_forces',
     'rotation',
     'rotation_derivative',
+    'sin_cos',
+    'sin_cos_into',
     'state_derivative',
     'state_storages',
     'supplied_power',
@@ -198,7 +216,9 @@ __all__ = [
     'validate_state',
     'wheel_matrix',
     'wheel_matrix_inverse',
+    'wheel_mounts',
     'wheel_rates_to_chassis',
+    'wheel_rows',
     'within_bound',
     'world_to_chassis',
     'world_to_wheel_rates',

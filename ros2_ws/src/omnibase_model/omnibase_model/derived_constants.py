@@ -1,17 +1,17 @@
 r"""The constants derived from :class:`BaseParameters`, computed once for the scalar fast paths.
 
 The integrators, the state readout and the wheel controller run on plain floats; they read
-these values instead of recomputing them. Each value is the float expression the numpy
-reference computes for the same entry (:func:`~omnibase_model.kinematics.wheel_matrix`,
-:func:`~omnibase_model.kinematics.wheel_matrix_inverse`, :func:`~omnibase_model.newton.mass_matrix`,
-:func:`~omnibase_model.newton.coriolis_matrix`), so that both forms agree bit for bit.
+these values instead of recomputing them. E and E^-1 are the rows the numpy reference is built
+from (:func:`~omnibase_model.kinematics.wheel_rows`, :func:`~omnibase_model.kinematics.inverse_wheel_rows`);
+the diagonal of M and the coefficients of C and b G G^T are the closed forms of (8), which the
+tests hold against :func:`~omnibase_model.newton.mass_matrix` and :func:`~omnibase_model.newton.coriolis_matrix`.
 """
 from __future__ import annotations
 
 import dataclasses
 
 from .base_parameters import BaseParameters
-from .kinematics import SQRT3
+from .kinematics import inverse_wheel_rows, wheel_rows
 
 __all__ = ['DerivedConstants']
 
@@ -51,10 +51,6 @@ class DerivedConstants:
     """c_phi = 3 b L^2 / r^2, yaw diagonal entry of b G G^T (N m s/rad)."""
     inv_r: float
     """1 / r (1/m)."""
-    sqrt3_half_inv_r: float
-    """sqrt3 / (2 r) (1/m)."""
-    l_over_r: float
-    """L / r."""
     wheel_rows: Rows
     """Rows of E (1)."""
     inverse_rows: Rows
@@ -66,7 +62,6 @@ class DerivedConstants:
         r, L = params.wheel_radius, params.base_radius
         m11, _, m33 = params.mass_matrix_diagonal  # (8), erratum
         c_xy, _, c_phi = params.damping_diagonal
-        third = 1.0 / (3.0 * L)
         return cls(
             wheel_radius=r,
             base_radius=L,
@@ -82,16 +77,6 @@ class DerivedConstants:
             damping_xy=c_xy,
             damping_phi=c_phi,
             inv_r=1.0 / r,
-            sqrt3_half_inv_r=0.5 * SQRT3 / r,
-            l_over_r=L / r,
-            wheel_rows=(  # E (1)
-                (0.5 / r, 0.5 * SQRT3 / r, L / r),
-                (-1.0 / r, 0.0, L / r),
-                (0.5 / r, -0.5 * SQRT3 / r, L / r),
-            ),
-            inverse_rows=(  # E^-1 of (1), entry by entry as r * [...] in wheel_matrix_inverse
-                (r * (1.0 / 3.0), r * (-2.0 / 3.0), r * (1.0 / 3.0)),
-                (r * (SQRT3 / 3.0), r * 0.0, r * (-SQRT3 / 3.0)),
-                (r * third, r * third, r * third),
-            ),
+            wheel_rows=wheel_rows(params),  # E (1)
+            inverse_rows=inverse_wheel_rows(params),  # E^-1 of (1)
         )

@@ -5,14 +5,14 @@ r"""Fixed-step integrators of the port-Hamiltonian model (21).
 .. math:: x_{k+1} = x_k + \Delta t\, f\big(\tfrac12(x_k + x_{k+1}), u_k\big)
 
 to :math:`x = [q; \tilde p]` and to the wheel angles (:math:`\dot\theta_r = G^T \dot q`),
-and solves it without iteration. The yaw momentum decouples because the third row of G is
-:math:`[L/r, L/r, L/r]` and :math:`b G G^T = \mathrm{diag}(c_{xy}, c_{xy}, c_\varphi)` is
-constant, with :math:`c_{xy} = 3b/(2r^2)`, :math:`c_\varphi = 3bL^2/r^2`:
+and solves it without iteration. The yaw momentum decouples because the third row of G is the
+third column of E, :math:`s_i L/r`, whatever the yaw, and :math:`b G G^T = \mathrm{diag}(c_{xy},
+c_{xy}, c_\varphi)` is constant, with :math:`c_{xy} = 3b/(2r^2)`, :math:`c_\varphi = 3bL^2/r^2`:
 
 .. math::
     p_{3,k+1} = p_{3,k} + \Delta t\,(f_3 - c_\varphi \omega_m), \quad
     \omega_m = \frac{p_{3,k} + p_{3,k+1}}{2 M_{33}}, \quad
-    f_3 = \tau_e + \tfrac{L}{r}(\tau_1 + \tau_2 + \tau_3)
+    f_3 = \tau_e + (E^T \tau)_3
 
 is linear in :math:`p_{3,k+1}`; then :math:`\varphi_m = \varphi_k + \tfrac{\Delta t}2 \omega_m`
 fixes :math:`G(\varphi_m)` and :math:`C(\omega_m)`, and the planar midpoint momentum
@@ -31,8 +31,9 @@ exactly (to round-off) the discrete passivity balance of Sec. III-D
 
 with :math:`y_m = [\dot q_m; \Omega_{r,m}]` at the midpoint. The method is of order 2.
 
-The rotation G(phi_m) is evaluated at phi_m reduced to [-pi, pi] by a two-part 2 pi (the
-C library's sine and cosine are about twice as fast there); phi itself is not wrapped.
+The rotation G(phi_m) takes its sine and cosine from :func:`omnibase_model.trigonometry.sin_cos`
+(IEEE basic operations only), so that a step gives the same bits on every machine: every other
+operation of the step is a +, -, * or / of floats in the order written. phi itself is not wrapped.
 
 The fast calls (:meth:`MidpointIntegrator.step`, :meth:`BatchMidpointIntegrator.step`) do
 not validate: callers (the simulator node) validate a state or an input once, when it
@@ -60,15 +61,12 @@ from .exceptions import InputError, ParameterError
 from .base_parameters import BaseParameters
 from .derived_constants import DerivedConstants
 from .port_hamiltonian import state_derivative
+from .trigonometry import SIN_COS_WORK_ROWS, sin_cos, sin_cos_into
 from .validation import INPUT_SIZE, STATE_SIZE, as_array, as_vector
 
 __all__ = ['BatchMidpointIntegrator', 'MidpointIntegrator', 'StepResult', 'rk4_step']
 
 Array = NDArray[np.float64]
-
-_TWO_PI_HI = 4.0 * 1.57079632673412561417e00  # 4 * fdlibm pio2_1 (33 bits)
-_ROUND = 6755399441055744.0  # 1.5 * 2^52: (x + _ROUND) - _ROUND rounds x half-to-even, like rint
-_TWO_PI_LO = 4.0 * 6.07710050650619224932e-11  # 4 * fdlibm pio2_1t
 
 
 class StepResult(NamedTuple):
@@ -85,7 +83,8 @@ class StepResult(NamedTuple):
 
 
 class _Constants(NamedTuple):
-    """Step constants from the parameters and dt (names as in the module docstring)."""
+    """Step constants from the parameters and dt (names as in the module docstring): scalars, then the
+    entries of E row by row (e_ij), then those of dt E (g_ij)."""
 
     dt: float
     half_dt: float
@@ -97,16 +96,25 @@ class _Constants(NamedTuple):
     beta: float  # dt k / (2 M11)
     inv_m11: float
     two_m11: float
-    l_over_r: float
-    sqrt3_half_inv_r: float
-    dt_l_over_r: float
-    half_dt_inv_r: float
-    sqrt3_half_dt_inv_r: float
     b_over_dt: float
-    inv_r: float
-    inv_two_pi: float
-    two_pi_hi: float  # 2 pi = two_pi_hi + two_pi_lo, k * two_pi_hi exact for |k| < 2^20
-    two_pi_lo: float
+    e11: float
+    e12: float
+    e13: float
+    e21: float
+    e22: float
+    e23: float
+    e31: float
+    e32: float
+    e33: float
+    g11: float
+    g12: float
+    g13: float
+    g21: float
+    g22: float
+    g23: float
+    g31: float
+    g32: float
+    g33: float
 
     @classmethod
     def build(cls, d: DerivedConstants, dt: float) -> _Constants:
@@ -114,30 +122,23 @@ class _Constants(NamedTuple):
         if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (math.isfinite(dt) and dt > 0):
             raise ParameterError('dt', dt, 'must be a finite number > 0')
         dt = float(dt)
-        r, L = d.wheel_radius, d.base_radius
         alpha3 = dt * d.damping_phi / (2.0 * d.m33)
         one_plus_a = 1.0 + dt * d.damping_xy / (2.0 * d.m11)
+        wheel = [entry for row in d.wheel_rows for entry in row]  # E (1)
         return cls(
-            dt=dt,
-            half_dt=0.5 * dt,
-            a3=(1.0 - alpha3) / (1.0 + alpha3),
-            b3=dt / (1.0 + alpha3),
-            half_inv_m33=d.half_inv_m33,
-            one_plus_a=one_plus_a,
-            one_plus_a_sq=one_plus_a * one_plus_a,
-            beta=dt * d.coriolis / (2.0 * d.m11),
-            inv_m11=d.inv_m11,
-            two_m11=d.two_m11,
-            l_over_r=d.l_over_r,
-            sqrt3_half_inv_r=d.sqrt3_half_inv_r,
-            dt_l_over_r=dt * L / r,
-            half_dt_inv_r=0.5 * dt / r,
-            sqrt3_half_dt_inv_r=dt * d.sqrt3_half_inv_r,
-            b_over_dt=d.wheel_friction / dt,
-            inv_r=d.inv_r,
-            inv_two_pi=1.0 / (2.0 * math.pi),
-            two_pi_hi=_TWO_PI_HI,
-            two_pi_lo=_TWO_PI_LO,
+            dt,
+            0.5 * dt,
+            (1.0 - alpha3) / (1.0 + alpha3),
+            dt / (1.0 + alpha3),
+            d.half_inv_m33,
+            one_plus_a,
+            one_plus_a * one_plus_a,
+            dt * d.coriolis / (2.0 * d.m11),
+            d.inv_m11,
+            d.two_m11,
+            d.wheel_friction / dt,
+            *wheel,
+            *(dt * entry for entry in wheel),
         )
 
 
@@ -165,30 +166,27 @@ class MidpointIntegrator:
     def step(self, state: MutableSequence[float], u: Sequence[float]) -> tuple[float, float]:
         r"""Advance ``state`` (9 floats, updated in place) by one step under the input ``u``.
 
-        Not validated (hot path); about 1.5-3 microseconds in CPython 3.11.
+        Not validated (hot path); about 2-3 microseconds in CPython 3.11.
 
         Returns
         -------
         supplied_energy, dissipated_energy : float
             :math:`\Delta t\, u^T y_m` and :math:`\Delta t\, b |\Omega_{r,m}|^2` (J), Sec. III-D.
         """
-        (dt, hdt, a3, b3, hm33, opa, opa2, beta, im11, two_m11,
-         lr, s3r, dlr, hdir, s3dr, bdt, ir, i2pi, pi2h, pi2l) = self._c
+        (dt, hdt, a3, b3, hm33, opa, opa2, beta, im11, two_m11, bdt,
+         e11, e12, e13, e21, e22, e23, e31, e32, e33, g11, g12, g13, g21, g22, g23, g31, g32, g33) = self._c
         x, y, phi, p1, p2, p3, th1, th2, th3 = state
         fex, fey, te, t1, t2, t3 = u
         # yaw row of (21): linear in p3_{k+1}
-        f3 = (t1 + t2 + t3) * lr + te
+        f3 = ((t1 * e13 + t2 * e23) + t3 * e33) + te
         p3n = p3 * a3 + f3 * b3
         w = (p3 + p3n) * hm33  # midpoint yaw rate
         h = w * hdt
         phim = phi + h
-        turns = (phim * i2pi + _ROUND) - _ROUND  # reduce to [-pi, pi]: libm is faster there
-        phir = (phim - turns * pi2h) - turns * pi2l
-        c = math.cos(phir)
-        s = math.sin(phir)
+        s, c = sin_cos(phim)
         # E^T tau in the chassis frame, rotated to the fixed frame: G(phi_m) tau of g(x) u (21)
-        ex = ((t1 + t3) * 0.5 - t2) * ir
-        ey = (t1 - t3) * s3r
+        ex = (t1 * e11 + t2 * e21) + t3 * e31
+        ey = (t1 * e12 + t2 * e22) + t3 * e32
         fx = c * ex - s * ey + fex
         fy = s * ex + c * ey + fey
         z1 = fx * hdt + p1
@@ -201,12 +199,9 @@ class MidpointIntegrator:
         # chassis-frame midpoint twist eta = R qdot, wheel angle steps dt Omega = dt E eta (1), (2)
         ehx = c * vx + s * vy
         ehy = c * vy - s * vx
-        lw = w * dlr
-        hx = ehx * hdir
-        qy = ehy * s3dr
-        d1 = lw + hx + qy
-        d2 = lw - (hx + hx)
-        d3 = lw + hx - qy
+        d1 = (ehx * g11 + ehy * g12) + w * g13
+        d2 = (ehx * g21 + ehy * g22) + w * g23
+        d3 = (ehx * g31 + ehy * g32) + w * g33
         state[:] = (
             x + vx * dt, y + vy * dt, phim + h,
             vx * two_m11 - p1, vy * two_m11 - p2, p3n,
@@ -259,7 +254,7 @@ class BatchMidpointIntegrator:
         when done with a multi-thread integrator.
     """
 
-    _WORK_ROWS = 17
+    _WORK_ROWS = 16 + SIN_COS_WORK_ROWS
     _SCALAR_MAX = 8
 
     def __init__(self, params: BaseParameters, dt: float, states: ArrayLike, threads: int = 1) -> None:
@@ -276,11 +271,13 @@ class BatchMidpointIntegrator:
         self.dissipated_energy: Array = np.zeros(n)
         """Per-base dissipated energy of the last step run with ``energies=True`` (J)."""
         self._work = np.zeros((self._WORK_ROWS, n))
+        self._mask = np.zeros(n, dtype=bool)
         if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
             raise ParameterError('threads', threads, 'must be an integer >= 1')
         bounds = np.linspace(0, n, threads + 1).astype(int)
         self._chunks = [
-            ((lo, hi), self.state[:, lo:hi], self._work[:, lo:hi], self.supplied_energy[lo:hi], self.dissipated_energy[lo:hi])
+            ((lo, hi), self.state[:, lo:hi], (self._work[:, lo:hi], self._mask[lo:hi]), self.supplied_energy[lo:hi],
+             self.dissipated_energy[lo:hi])
             for lo, hi in zip(bounds[:-1], bounds[1:])
         ]
         self._pool = ThreadPoolExecutor(threads - 1) if threads > 1 else None
@@ -325,7 +322,8 @@ class BatchMidpointIntegrator:
             return
         u_t = u.T
         if self._pool is None:
-            _midpoint_kernel(self._c, self.state, self._work, u_t, energies, self.supplied_energy, self.dissipated_energy)
+            _midpoint_kernel(self._c, self.state, (self._work, self._mask), u_t, energies, self.supplied_energy,
+                             self.dissipated_energy)
             return
         jobs = [
             self._pool.submit(_midpoint_kernel, self._c, st, wk, u_t[:, lo:hi], energies, sup, dis)
@@ -347,29 +345,34 @@ class BatchMidpointIntegrator:
 
 
 def _midpoint_kernel(
-    k: _Constants, st: Array, wk: Array, u_t: Array, energies: bool, sup: Array, dis: Array
+    k: _Constants, st: Array, scratch: tuple[Array, NDArray[np.bool_]], u_t: Array, energies: bool, sup: Array,
+    dis: Array
 ) -> None:
     """The step of :meth:`MidpointIntegrator.step` as in-place array operations on (., n) views."""
-    (dt, hdt, a3, b3, hm33, opa, opa2, beta, im11, two_m11,
-     lr, s3r, dlr, hdir, s3dr, bdt, ir, i2pi, pi2h, pi2l) = k
+    (dt, hdt, a3, b3, hm33, opa, opa2, beta, im11, two_m11, bdt,
+     e11, e12, e13, e21, e22, e23, e31, e32, e33, g11, g12, g13, g21, g22, g23, g31, g32, g33) = k
+    wk, mask = scratch
     mul, add, sub = np.multiply, np.add, np.subtract
     fex, fey, te, t1, t2, t3 = u_t
     p3, phi = st[5], st[2]
     f3, p3n, w, h, phim, c, s, t0, bb, inv = wk[:10]
     fxy, ex, ey, z = wk[10:12], wk[10], wk[11], wk[12:14]
     v, vx, vy, eh = wk[14:16], wk[14], wk[15], wk[10:12]
-    d, d1, d2, d3, lw = wk[12:15], wk[12], wk[13], wk[14], wk[16]
+    d, d1, d2, d3 = wk[12:15], wk[12], wk[13], wk[14]
+
+    def combine(out: Array, a: float, x: Array, b: float, y: Array, g: float, q: Array) -> None:
+        """out = (x a + y b) + q g, in the order of the scalar step."""
+        mul(x, a, out=out); mul(y, b, out=t0); add(out, t0, out=out); mul(q, g, out=t0); add(out, t0, out=out)
+
     # yaw row of (21)
-    add(t1, t2, out=f3); add(f3, t3, out=f3); mul(f3, lr, out=f3); add(f3, te, out=f3)
+    combine(f3, e13, t1, e23, t2, e33, t3); add(f3, te, out=f3)
     mul(p3, a3, out=p3n); mul(f3, b3, out=t0); add(p3n, t0, out=p3n)
     add(p3, p3n, out=w); mul(w, hm33, out=w)
     mul(w, hdt, out=h); add(phi, h, out=phim)
-    mul(phim, i2pi, out=c); np.rint(c, out=c)
-    mul(c, pi2h, out=s); sub(phim, s, out=s); mul(c, pi2l, out=c); sub(s, c, out=t0)
-    np.cos(t0, out=c); np.sin(t0, out=s)
+    sin_cos_into(phim, s, c, wk[16:], mask)
     # G(phi_m) tau + h_e, planar (21)
-    add(t1, t3, out=ex); mul(ex, 0.5, out=ex); sub(ex, t2, out=ex); mul(ex, ir, out=ex)
-    sub(t1, t3, out=ey); mul(ey, s3r, out=ey)
+    combine(ex, e11, t1, e21, t2, e31, t3)
+    combine(ey, e12, t1, e22, t2, e32, t3)
     mul(c, ex, out=z[0]); mul(s, ey, out=t0); sub(z[0], t0, out=z[0]); add(z[0], fex, out=z[0])
     mul(s, ex, out=z[1]); mul(c, ey, out=t0); add(z[1], t0, out=z[1]); add(z[1], fey, out=z[1])
     if energies:
@@ -388,9 +391,9 @@ def _midpoint_kernel(
     # chassis twist and wheel angle increments d = dt E eta_m (1), (2)
     mul(c, vx, out=eh[0]); mul(s, vy, out=t0); add(eh[0], t0, out=eh[0])
     mul(c, vy, out=eh[1]); mul(s, vx, out=t0); sub(eh[1], t0, out=eh[1])
-    mul(w, dlr, out=lw); mul(eh[0], hdir, out=h); mul(eh[1], s3dr, out=c)
-    add(lw, h, out=d1); sub(d1, c, out=d3); add(d1, c, out=d1)
-    add(h, h, out=d2); sub(lw, d2, out=d2)
+    combine(d1, g11, eh[0], g12, eh[1], g13, w)
+    combine(d2, g21, eh[0], g22, eh[1], g23, w)
+    combine(d3, g31, eh[0], g32, eh[1], g33, w)
     add(st[6:9], d, out=st[6:9])
     if energies:  # dt b |Omega_m|^2
         mul(d1, d1, out=dis); mul(d2, d2, out=t0); add(dis, t0, out=dis)

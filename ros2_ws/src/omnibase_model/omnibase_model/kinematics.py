@@ -2,10 +2,14 @@
 
 Conventions: ``q = [x, y, phi]`` in the fixed frame (``odom``), ``eta`` the chassis
 velocity in the chassis frame (``base_link``), ``Omega_r`` the wheel spin rates in the
-joint order of E. Wheel i drives along d_i = (1/2, sqrt3/2), (-1, 0), (1/2, -sqrt3/2) and
-sits at -30, 90, 210 degrees from the chassis x axis; a positive spin pushes the chassis
-counter-clockwise. ros2_controllers' ``omni_wheel_drive_controller`` uses the opposite spin
-sign and other wheel angles: map explicitly at that boundary.
+joint order of E. Wheel i sits at the angle alpha_i = alpha_1 + (i - 1) 120 degrees from the
+chassis x axis, at distance L, and drives along d_i = (-sin alpha_i, cos alpha_i) times its axis
+sign s_i; row i of E is s_i (d_i / r, L / r). The paper's layout (alpha_1 = -30 degrees, every
+s_i = +1: d_i = (1/2, sqrt3/2), (-1, 0), (1/2, -sqrt3/2), a positive spin pushes the chassis
+counter-clockwise) is the default and gives the paper's E exactly. Any such layout keeps
+E^T E = diag(3/2, 3/2, 3 L^2) / r^2, so M, C and the closed forms of the paper hold unchanged.
+ros2_controllers' ``omni_wheel_drive_controller`` uses the opposite spin sign: its layout is
+alpha_1 = its ``wheel_offset`` with every s_i = -1 (see the README).
 
 Functions taking ``phi`` accept a scalar or an array of angles (matrices get a leading
 axis); functions taking vectors accept shape ``(3,)`` or ``(N, 3)``.
@@ -14,21 +18,27 @@ axis); functions taking vectors accept shape ``(3,)`` or ``(N, 3)``.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .base_parameters import BaseParameters
+from .trigonometry import sin_cos
 
 __all__ = [
+    'WheelMount',
     'chassis_to_wheel_rates',
     'chassis_to_world',
     'input_matrix',
     'input_matrix_rate',
     'rotation',
     'rotation_derivative',
+    'inverse_wheel_rows',
     'wheel_matrix',
     'wheel_matrix_inverse',
+    'wheel_mounts',
+    'wheel_rows',
     'wheel_rates_to_chassis',
     'world_to_chassis',
     'world_to_wheel_rates',
@@ -37,6 +47,63 @@ __all__ = [
 SQRT3 = math.sqrt(3.0)
 
 Array = NDArray[np.float64]
+Triple = tuple[float, float, float]
+Rows = tuple[Triple, Triple, Triple]
+
+_HALF_SQRT3 = 0.5 * SQRT3
+_THIRTY_DEGREES = math.pi / 6.0
+_WHEEL_SPACING = 2.0 * math.pi / 3.0
+_EXACT_DIRECTIONS = (  # (cos, sin) of k * 30 degrees, k = 0 .. 11
+    (1.0, 0.0), (_HALF_SQRT3, 0.5), (0.5, _HALF_SQRT3), (0.0, 1.0), (-0.5, _HALF_SQRT3), (-_HALF_SQRT3, 0.5),
+    (-1.0, 0.0), (-_HALF_SQRT3, -0.5), (-0.5, -_HALF_SQRT3), (0.0, -1.0), (0.5, -_HALF_SQRT3), (_HALF_SQRT3, -0.5))
+
+
+class WheelMount(NamedTuple):
+    """Where wheel i sits on the chassis and which way its joint turns it."""
+
+    angle: float
+    """alpha_i, from the chassis x axis (rad)."""
+    cos: float
+    sin: float
+    axis_sign: int
+    """s_i: +1 if a positive joint rate drives the chassis counter-clockwise."""
+
+
+def _direction(angle: float) -> tuple[float, float]:
+    """(cos, sin) of ``angle``; exact within 1e-9 rad of a multiple of 30 degrees."""
+    steps = angle / _THIRTY_DEGREES
+    k = round(steps)
+    if abs(steps - k) < 1e-9:
+        return _EXACT_DIRECTIONS[k % 12]
+    s, c = sin_cos(angle)
+    return c, s
+
+
+def wheel_mounts(params: BaseParameters) -> tuple[WheelMount, WheelMount, WheelMount]:
+    """The three wheels' angles alpha_i = alpha_1 + (i - 1) 120 degrees, with their cos, sin and axis sign."""
+    mounts = []
+    for i, sign in enumerate(params.wheel_axis_signs):
+        angle = params.first_wheel_angle + i * _WHEEL_SPACING
+        mounts.append(WheelMount(angle, *_direction(angle), sign))
+    return mounts[0], mounts[1], mounts[2]
+
+
+def wheel_rows(params: BaseParameters) -> Rows:
+    """The rows of E (1) as floats: row i = s_i (-sin alpha_i / r, cos alpha_i / r, L / r)."""
+    r, L = params.wheel_radius, params.base_radius
+    rows = [(m.axis_sign * (-m.sin / r), m.axis_sign * (m.cos / r), m.axis_sign * (L / r))
+            for m in wheel_mounts(params)]
+    return rows[0], rows[1], rows[2]
+
+
+def inverse_wheel_rows(params: BaseParameters) -> Rows:
+    r"""The rows of E^-1 as floats: :math:`E^{-1} = (E^T E)^{-1} E^T` with the diagonal
+    :math:`E^T E = \mathrm{diag}(3/2, 3/2, 3L^2)/r^2` of every 120-degree layout."""
+    r, L = params.wheel_radius, params.base_radius
+    rows = wheel_rows(params)
+    scales = ((2.0 * (r * r)) / 3.0, (2.0 * (r * r)) / 3.0, (r * r) / (3.0 * (L * L)))
+    inverse = [(rows[0][j] * k, rows[1][j] * k, rows[2][j] * k) for j, k in enumerate(scales)]
+    return inverse[0], inverse[1], inverse[2]
 
 
 def _planar_matrix(phi: ArrayLike, entries: tuple[Array, Array, Array, Array], corner: float) -> Array:
@@ -74,43 +141,30 @@ def rotation_derivative(phi: ArrayLike) -> Array:
 
 
 def wheel_matrix(params: BaseParameters) -> Array:
-    r"""Wheel matrix E, V_r = r E eta (1), Omega_r = E eta.
+    r"""Wheel matrix E, V_r = r E eta (1), Omega_r = E eta (:func:`wheel_rows`).
 
-    .. math:: E = \begin{bmatrix} 1/2r & \sqrt3/2r & L/r \\ -1/r & 0 & L/r \\
+    .. math:: E = \begin{bmatrix} s_1 d_1^T / r & s_1 L / r \\ s_2 d_2^T / r & s_2 L / r \\
+              s_3 d_3^T / r & s_3 L / r \end{bmatrix}, \quad \text{the paper's: }
+              \begin{bmatrix} 1/2r & \sqrt3/2r & L/r \\ -1/r & 0 & L/r \\
               1/2r & -\sqrt3/2r & L/r \end{bmatrix}
 
     Returns
     -------
     ndarray, shape (3, 3), units 1/m in the first two columns and 1 in the third.
     """
-    r, L = params.wheel_radius, params.base_radius
-    return np.array(
-        [
-            [0.5 / r, 0.5 * SQRT3 / r, L / r],
-            [-1.0 / r, 0.0, L / r],
-            [0.5 / r, -0.5 * SQRT3 / r, L / r],
-        ]
-    )  # (1)
+    return np.array(wheel_rows(params))  # (1)
 
 
 def wheel_matrix_inverse(params: BaseParameters) -> Array:
-    r"""Closed-form inverse of E of (1) (det E = 3 sqrt3 L / (2 r^3)), for forward kinematics.
+    r"""Closed-form inverse of E of (1), for forward kinematics (:func:`inverse_wheel_rows`).
 
-    With the drive directions d_i (rows of the first two columns of r E),
-    :math:`\sum_i d_i = 0` and :math:`\sum_i d_i d_i^T = \tfrac32 I_2` give
+    The drive directions of a 120-degree layout satisfy :math:`\sum_i d_i = 0` and
+    :math:`\sum_i d_i d_i^T = \tfrac32 I_2`, so that :math:`E^T E` is diagonal and
 
-    .. math:: E^{-1} = r \begin{bmatrix} \tfrac23 d_{1x} & \tfrac23 d_{2x} & \tfrac23 d_{3x} \\
-              \tfrac23 d_{1y} & \tfrac23 d_{2y} & \tfrac23 d_{3y} \\
-              \tfrac1{3L} & \tfrac1{3L} & \tfrac1{3L} \end{bmatrix}
+    .. math:: E^{-1} = \mathrm{diag}\big(\tfrac{2r^2}{3}, \tfrac{2r^2}{3}, \tfrac{r^2}{3L^2}\big) E^T
+              \quad (\det E = \pm 3\sqrt3 L / (2 r^3))
     """
-    r, L = params.wheel_radius, params.base_radius
-    return r * np.array(
-        [
-            [1.0 / 3.0, -2.0 / 3.0, 1.0 / 3.0],
-            [SQRT3 / 3.0, 0.0, -SQRT3 / 3.0],
-            [1.0 / (3.0 * L), 1.0 / (3.0 * L), 1.0 / (3.0 * L)],
-        ]
-    )  # E^-1 of (1)
+    return np.array(inverse_wheel_rows(params))  # E^-1 of (1)
 
 
 def input_matrix(params: BaseParameters, phi: ArrayLike) -> Array:

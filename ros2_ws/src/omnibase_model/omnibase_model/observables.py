@@ -17,16 +17,17 @@ simulator publishing them at 1 kHz needs.  With :math:`M = \mathrm{diag}(m_{11},
     \lambda = \tau - b\,\Omega_r - J_r \dot\Omega_r, \quad F = G\lambda = R^T E^T \lambda.
 
 Inputs are not validated (hot path): the state and input the simulator holds were validated
-when they arrived.
+when they arrived. Every operation is an IEEE basic operation in the order written, and the sine and
+cosine come from :func:`~omnibase_model.trigonometry.sin_cos`: the same bits on every machine.
 """
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
 from .base_parameters import BaseParameters
-from .derived_constants import DerivedConstants
+from .derived_constants import DerivedConstants, Rows
+from .trigonometry import sin_cos
 
 __all__ = ['Observation', 'StateReadout']
 
@@ -66,35 +67,49 @@ class StateReadout:
         _, _, phi, p1, p2, p3 = state[:6]
         fex, fey, te, t1, t2, t3 = u
         d = self.constants
-        ir, s3r, lr, im11, im33, k = d.inv_r, d.sqrt3_half_inv_r, d.l_over_r, d.inv_m11, d.inv_m33, d.coriolis
-        c, s = math.cos(phi), math.sin(phi)
+        rows, im11, im33, k = d.wheel_rows, d.inv_m11, d.inv_m33, d.coriolis
+        s, c = sin_cos(phi)
         qx, qy, w = p1 * im11, p2 * im11, p3 * im33  # qdot = M^-1 p (20)
         ex, ey = c * qx + s * qy, c * qy - s * qx  # eta = R qdot (1)
-        omega = _wheel_rates(ex, ey, w, ir, s3r, lr)  # Omega_r = E eta (3)
-        # G tau = R^T E^T tau (3), (4)
-        gx_c, gy_c = ((t1 + t3) * 0.5 - t2) * ir, (t1 - t3) * s3r
+        omega = _times_wheel_matrix(rows, ex, ey, w)  # Omega_r = E eta (3)
+        gx_c, gy_c, gz = _times_transpose(rows, t1, t2, t3)  # G tau = R^T E^T tau (3), (4)
         ax = (-k * w * qy - d.damping_xy * qx + fex + c * gx_c - s * gy_c) * im11  # qddot (21)
         ay = (k * w * qx - d.damping_xy * qy + fey + s * gx_c + c * gy_c) * im11
-        az = (-d.damping_phi * w + te + (t1 + t2 + t3) * lr) * im33
+        az = (-d.damping_phi * w + te + gz) * im33
         # Rdot qdot + R qddot, then Omegadot = E (...) (6)
-        omega_dot = _wheel_rates(w * ey + c * ax + s * ay, -w * ex - s * ax + c * ay, az, ir, s3r, lr)
+        omega_dot = _times_wheel_matrix(rows, w * ey + c * ax + s * ay, -w * ex - s * ax + c * ay, az)
         b, j = d.wheel_friction, d.wheel_inertia
         lam = (t1 - b * omega[0] - j * omega_dot[0], t2 - b * omega[1] - j * omega_dot[1],
                t3 - b * omega[2] - j * omega_dot[2])  # (5)
-        fx_c, fy_c = ((lam[0] + lam[2]) * 0.5 - lam[1]) * ir, (lam[0] - lam[2]) * s3r  # E^T lambda
+        fx_c, fy_c, fz = _times_transpose(rows, *lam)  # E^T lambda
+        ir = d.inv_r
         return Observation(
             twist=(ex, ey, w),
             wheel_rates=omega,
             hamiltonian=0.5 * (p1 * qx + p2 * qy + p3 * w),  # (19)
             supplied_power=fex * qx + fey * qy + te * w + t1 * omega[0] + t2 * omega[1] + t3 * omega[2],  # (21)
-            dissipated_power=b * (omega[0] ** 2 + omega[1] ** 2 + omega[2] ** 2),
+            dissipated_power=b * (omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]),
             multipliers=lam,
             traction_forces=(lam[0] * ir, lam[1] * ir, lam[2] * ir),  # (4)
-            chassis_wrench=(c * fx_c - s * fy_c, s * fx_c + c * fy_c, (lam[0] + lam[1] + lam[2]) * lr),  # (4)
+            chassis_wrench=(c * fx_c - s * fy_c, s * fx_c + c * fy_c, fz),  # (4)
         )
 
+    def momentum(self, phi: float, twist: Sequence[float]) -> Triple:
+        r"""The fixed-frame momentum of the chassis twist ``twist`` (eta) at yaw ``phi``:
+        :math:`\tilde p = M R(q)^T \eta` (19), (1), the inverse of the readout's :math:`\eta = R M^{-1} \tilde p`."""
+        vx, vy, w = twist
+        s, c = sin_cos(phi)
+        d = self.constants
+        return (c * vx - s * vy) * d.m11, (s * vx + c * vy) * d.m11, w * d.m33  # (1), (19)
 
-def _wheel_rates(vx: float, vy: float, w: float, inv_r: float, s3r: float, lr: float) -> Triple:
-    """E [vx, vy, w] with the rows of E (1)."""
-    spin = w * lr
-    return (0.5 * vx * inv_r + vy * s3r + spin, spin - vx * inv_r, 0.5 * vx * inv_r - vy * s3r + spin)
+
+def _times_wheel_matrix(rows: Rows, vx: float, vy: float, w: float) -> Triple:
+    """E [vx, vy, w] with the rows of E (1), each row in the order (x + y) + w."""
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    return (vx * a + vy * b) + w * c, (vx * d + vy * e) + w * f, (vx * g + vy * h) + w * i
+
+
+def _times_transpose(rows: Rows, t1: float, t2: float, t3: float) -> Triple:
+    """E^T [t1, t2, t3] with the rows of E, each column in the order (1 + 2) + 3."""
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    return (t1 * a + t2 * d) + t3 * g, (t1 * b + t2 * e) + t3 * h, (t1 * c + t2 * f) + t3 * i

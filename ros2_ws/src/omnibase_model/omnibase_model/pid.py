@@ -224,12 +224,13 @@ class _SampledPid:
 
     def _derive_constants(self) -> None:
         """What the law takes from the gains and the limit (the integral bound limit / K_I with
-        anti-windup, and -K_P, K_I, K_D, limit, bound in one tuple for the float form), and the held
-        integral clipped to that bound."""
+        anti-windup, and -K_P, K_I, K_D, limit, bound, -limit, -bound in one tuple for the float form), and
+        the held integral clipped to that bound."""
         g = self._gains
         self._bound = tuple(limit / ki if self._anti_windup else math.inf for limit, ki in zip(self._limit, g.ki))
         self._integral = tuple(min(max(theta, -b), b) for theta, b in zip(self._integral, self._bound))
-        self._constants = (*(-k for k in g.kp), *g.ki, *g.kd, *self._limit, *self._bound)
+        self._constants = (*(-k for k in g.kp), *g.ki, *g.kd, *self._limit, *self._bound,
+                           *(-limit for limit in self._limit), *(-b for b in self._bound))
 
 
 class WheelVelocityPid(_SampledPid):
@@ -320,12 +321,15 @@ class ScalarWheelVelocityPid(_SampledPid):
             d2 = d2 + gain * ((m2 - p2) / dt - d2)
             d3 = d3 + gain * ((m3 - p3) / dt - d3)
         h1, h2, h3 = self._integral
-        n1, n2, n3, k1, k2, k3, c1, c2, c3, l1, l2, l3, b1, b2, b3 = self._constants
-        i1 = min(max(h1 + e1 * dt, -b1), b1)  # the integral bound |K_I theta~| <= limit
-        i2 = min(max(h2 + e2 * dt, -b2), b2)
-        i3 = min(max(h3 + e3 * dt, -b3), b3)
+        (n1, n2, n3, k1, k2, k3, c1, c2, c3, l1, l2, l3, b1, b2, b3,
+         nl1, nl2, nl3, nb1, nb2, nb3) = self._constants
+        # clip(x, -b, b) as comparisons (cheaper than min and max calls here; NaN stays NaN, as in np.clip)
+        i1, i2, i3 = h1 + e1 * dt, h2 + e2 * dt, h3 + e3 * dt  # the integral bound |K_I theta~| <= limit
+        i1 = b1 if i1 > b1 else nb1 if i1 < nb1 else i1
+        i2 = b2 if i2 > b2 else nb2 if i2 < nb2 else i2
+        i3 = b3 if i3 > b3 else nb3 if i3 < nb3 else i3
         u1, u2, u3 = n1 * e1 - k1 * i1 - c1 * d1, n2 * e2 - k2 * i2 - c2 * d2, n3 * e3 - k3 * i3 - c3 * d3  # Sec. IV
-        s1, s2, s3 = abs(u1) > l1, abs(u2) > l2, abs(u3) > l3
+        s1, s2, s3 = u1 > l1 or u1 < nl1, u2 > l2 or u2 < nl2, u3 > l3 or u3 < nl3
         if self._anti_windup:  # hold where the integration deepens the saturation (stays saturated)
             if s1 and u1 * e1 < 0.0:
                 i1 = h1
@@ -338,8 +342,9 @@ class ScalarWheelVelocityPid(_SampledPid):
                 u3 = n3 * e3 - k3 * i3 - c3 * d3
         integral, derivative = (i1, i2, i3), (d1, d2, d3)
         self._integral, self._derivative, self._previous = integral, derivative, measured
-        return PidOutput((min(max(u1, -l1), l1), min(max(u2, -l2), l2), min(max(u3, -l3), l3)),
-                         (e1, e2, e3), integral, derivative, (s1, s2, s3))
+        torque = (l1 if u1 > l1 else nl1 if u1 < nl1 else u1, l2 if u2 > l2 else nl2 if u2 < nl2 else u2,
+                  l3 if u3 > l3 else nl3 if u3 < nl3 else u3)
+        return PidOutput(torque, (e1, e2, e3), integral, derivative, (s1, s2, s3))
 
 
 def lyapunov(params: BaseParameters, gains: PidGains, theta_err: ArrayLike, omega_err: ArrayLike, p: ArrayLike) -> float:

@@ -8,7 +8,7 @@ validate a state or an input once, when it arrives, with :func:`validate_state` 
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -24,8 +24,10 @@ INPUT_SIZE = 6
 """Input u = [F_ex, F_ey, tau_e, tau1, tau2, tau3]."""
 
 STATE_BOUND = 1e50
-"""Largest sum of magnitudes a kept state may have: far beyond anything physical, and far enough
-below the float range that nothing computed from such a state (squares of rates, H) overflows."""
+"""Largest Euclidean norm a kept state (with its step's energy) may have: far beyond anything physical,
+and far enough below the float range that nothing computed from such a state (squares of rates, H)
+overflows."""
+_BOUND_SQUARED = STATE_BOUND * STATE_BOUND
 
 
 def as_array(value: ArrayLike, name: str, shape: tuple[int | None, ...]) -> NDArray[np.float64]:
@@ -65,10 +67,13 @@ def validate_input(u: ArrayLike, name: str = 'u') -> list[float]:
     return as_vector(u, name, INPUT_SIZE).tolist()
 
 
-def within_bound(values: Iterable[float], start: float = 0.0) -> bool:
-    """Whether ``start`` plus the magnitudes of ``values`` stays below :data:`STATE_BOUND`.
+def within_bound(state: Sequence[float], supplied: float = 0.0, dissipated: float = 0.0) -> bool:
+    """Whether the 9 values of an integrator ``state`` and the step's ``supplied`` and ``dissipated``
+    energies (J) have a Euclidean norm below :data:`STATE_BOUND`.
 
-    False for any NaN or Inf (every comparison with NaN is false).  Plain floats, no numpy: a
-    simulator calls it on each state its integrator produced.
+    False for any NaN or Inf (every comparison with NaN is false; an Inf square is Inf).  Plain
+    floats, no numpy: a simulator calls it on each state its integrator produced.
     """
-    return sum(map(abs, values), start) < STATE_BOUND
+    x, y, phi, p1, p2, p3, t1, t2, t3 = state
+    return (x * x + y * y + phi * phi + p1 * p1 + p2 * p2 + p3 * p3 + t1 * t1 + t2 * t2 + t3 * t3
+            + supplied * supplied + dissipated * dissipated) < _BOUND_SQUARED

@@ -13,12 +13,14 @@ import pytest
 
 from omnibase_model import BaseParameters
 
-WHEEL_ANGLES = np.radians([-30.0, 90.0, 210.0])
-"""Angle of each wheel from the chassis x axis; wheel i drives along the counter-clockwise tangent."""
+def wheel_angles(params: BaseParameters) -> np.ndarray:
+    """alpha_i = alpha_1 + (i - 1) 120 degrees from the chassis x axis (the paper: -30, 90, 210); wheel i
+    drives along the counter-clockwise tangent times its axis sign."""
+    return params.first_wheel_angle + np.radians([0.0, 120.0, 240.0])
 
 
-def random_parameters(rng: np.random.Generator, friction: bool) -> BaseParameters:
-    """A plausible small-to-large base, drawn log-uniformly."""
+def random_parameters(rng: np.random.Generator, friction: bool, layout: bool = False) -> BaseParameters:
+    """A plausible small-to-large base, drawn log-uniformly; ``layout``: any angle of wheel 1 and axis signs."""
 
     def draw(lo: float, hi: float) -> float:
         return float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
@@ -30,6 +32,8 @@ def random_parameters(rng: np.random.Generator, friction: bool) -> BaseParameter
         base_inertia=draw(0.01, 5.0),
         wheel_inertia=draw(1e-5, 1e-2),
         wheel_friction=draw(1e-3, 0.2) if friction else 0.0,
+        **({'first_wheel_angle': float(rng.uniform(-np.pi, np.pi)),
+            'wheel_axis_signs': tuple(int(s) for s in rng.choice([-1, 1], 3))} if layout else {}),
     )
 
 
@@ -52,11 +56,12 @@ def draw_case() -> Callable[..., tuple[np.ndarray, ...]]:
     return random_case
 
 
-def random_cases(seed: int, count: int, friction: bool) -> Iterator[tuple[BaseParameters, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+def random_cases(seed: int, count: int, friction: bool,
+                 layout: bool = False) -> Iterator[tuple[BaseParameters, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
     """``count`` draws of (params, q, qdot, tau, h_e) from a generator seeded with ``seed``."""
     rng = np.random.default_rng(seed)
     for _ in range(count):
-        params = random_parameters(rng, friction)
+        params = random_parameters(rng, friction, layout)
         yield (params, *random_case(rng))
 
 
@@ -67,17 +72,18 @@ def draw_cases() -> Callable[..., Iterator[tuple]]:
 
 
 def wheel_rates_from_geometry(params: BaseParameters, phi: np.ndarray | float, qdot: np.ndarray) -> np.ndarray:
-    """Omega_i = (d_i . v + L phidot) / r from the geometry, not from E: (1)-(3) by another route.
+    """Omega_i = s_i (d_i . v + L phidot) / r from the geometry, not from E: (1)-(3) by another route.
 
     v is the chassis velocity in the chassis frame (the fixed-frame [xdot, ydot] turned by -phi),
-    d_i = (-sin alpha_i, cos alpha_i) the rolling direction of wheel i. ``qdot`` has shape
+    d_i = (-sin alpha_i, cos alpha_i) the rolling direction of wheel i, s_i its axis sign. ``qdot`` has shape
     (3,) or (N, 3) (then ``phi`` has shape (N,)); the result has the same shape.
     """
     qdot = np.asarray(qdot, dtype=float)
     c, s = np.cos(phi), np.sin(phi)
     vx = c * qdot[..., 0] + s * qdot[..., 1]
     vy = -s * qdot[..., 0] + c * qdot[..., 1]
-    rates = [(-np.sin(a) * vx + np.cos(a) * vy + params.base_radius * qdot[..., 2]) / params.wheel_radius for a in WHEEL_ANGLES]
+    rates = [sign * (-np.sin(a) * vx + np.cos(a) * vy + params.base_radius * qdot[..., 2]) / params.wheel_radius
+             for a, sign in zip(wheel_angles(params), params.wheel_axis_signs)]
     return np.stack(rates, axis=-1)
 
 

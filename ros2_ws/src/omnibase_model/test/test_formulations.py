@@ -28,9 +28,10 @@ def close(actual: np.ndarray, desired: np.ndarray) -> None:
     assert_allclose(actual, desired, rtol=RTOL, atol=RTOL * np.max(np.abs(desired)))
 
 
+@pytest.mark.parametrize('layout', [False, True], ids=['paper-layout', 'any-layout'])
 @pytest.mark.parametrize('friction', [False, True], ids=['frictionless', 'friction'])
-def test_all_formulations_agree(friction: bool, draw_cases) -> None:
-    for params, q, qdot, tau, h_e in draw_cases(20240501 + friction, CASES, friction):
+def test_all_formulations_agree(friction: bool, layout: bool, draw_cases) -> None:
+    for params, q, qdot, tau, h_e in draw_cases(20240501 + friction + 2 * layout, CASES, friction, layout):
         newton = newton_dynamics(params, q, qdot, tau, h_e)
         kkt = lagrange_kkt(params, q, qdot, tau, h_e)
         reduced = reduced_dynamics(params, q, qdot, tau, h_e)

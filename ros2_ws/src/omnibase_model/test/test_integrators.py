@@ -38,15 +38,17 @@ def random_state(rng: np.random.Generator, params: BaseParameters) -> list[float
     return [*rng.normal(size=2), rng.uniform(-4, 4), *(M * qdot), *rng.uniform(-3, 3, 3)]
 
 
+@pytest.mark.parametrize('layout', [{}, {'first_wheel_angle': 0.4, 'wheel_axis_signs': (-1, 1, -1)}],
+                         ids=['paper-layout', 'other-layout'])
 @pytest.mark.parametrize('friction', [0.0, 0.02], ids=['frictionless', 'friction'])
-def test_discrete_passivity(friction: float) -> None:
+def test_discrete_passivity(friction: float, layout: dict) -> None:
     """H_{k+1} - H_k = supplied - dissipated at every step; the sums telescope over 10,000 steps.
 
     The balance is checked twice: with the energies the step reports, and with an independent
     route, dt (u^T y - b |Omega_r|^2) of the port-Hamiltonian model (21) evaluated at the
     midpoint state (x_k + x_{k+1}) / 2.
     """
-    params = with_friction(HEAVY_WHEELS, friction)
+    params = BaseParameters(**{**with_friction(HEAVY_WHEELS, friction).__dict__, **layout})
     rng = np.random.default_rng(40)
     dt = 1e-3
     integrator = MidpointIntegrator(params, dt)

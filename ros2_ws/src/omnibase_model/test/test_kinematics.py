@@ -22,6 +22,8 @@ from omnibase_model import (
     world_to_chassis,
     world_to_wheel_rates,
 )
+from omnibase_model.kinematics import wheel_mounts
+
 
 def test_rotation_is_orthonormal() -> None:
     phi = np.random.default_rng(1).uniform(-50.0, 50.0, 200)
@@ -37,8 +39,8 @@ def test_wheel_matrix_from_geometry(draw_parameters, geometric_wheel_rates) -> N
     Column j of E is the wheel-rate response to the unit chassis twist e_j (at phi = 0).
     """
     rng = np.random.default_rng(2)
-    for _ in range(20):
-        params = draw_parameters(rng, False)
+    for _ in range(40):
+        params = draw_parameters(rng, False, layout=True)
         rows = geometric_wheel_rates(params, 0.0, np.eye(3)).T
         assert_allclose(wheel_matrix(params), rows, atol=1e-12 / params.wheel_radius)
 
@@ -46,10 +48,13 @@ def test_wheel_matrix_from_geometry(draw_parameters, geometric_wheel_rates) -> N
 def test_det_and_inverse(draw_parameters) -> None:
     rng = np.random.default_rng(3)
     for _ in range(50):
-        params = draw_parameters(rng, False)
+        params = draw_parameters(rng, False, layout=True)
         r, L = params.wheel_radius, params.base_radius
         E = wheel_matrix(params)
-        assert_allclose(np.linalg.det(E), 3.0 * math.sqrt(3.0) * L / (2.0 * r**3), rtol=1e-12)
+        sign = np.prod(params.wheel_axis_signs)
+        assert_allclose(np.linalg.det(E), sign * 3.0 * math.sqrt(3.0) * L / (2.0 * r**3), rtol=1e-12)
+        assert_allclose(E.T @ E, np.diag([1.5 / r**2, 1.5 / r**2, 3.0 * L**2 / r**2]), rtol=1e-12,
+                        atol=1e-12 / r**2)  # every 120-degree layout: M and C do not change
         assert_allclose(wheel_matrix_inverse(params), np.linalg.inv(E), rtol=1e-12, atol=1e-14)
         eta = rng.normal(size=(10, 3))
         assert_allclose(wheel_rates_to_chassis(params, chassis_to_wheel_rates(params, eta)), eta, rtol=1e-12, atol=1e-12)
@@ -59,7 +64,7 @@ def test_det_and_inverse(draw_parameters) -> None:
 
 def test_frame_maps_are_inverse_and_match_g(draw_parameters, geometric_wheel_rates) -> None:
     rng = np.random.default_rng(4)
-    params = draw_parameters(rng, False)
+    params = draw_parameters(rng, False, layout=True)
     phi = rng.uniform(-10.0, 10.0, 30)
     qdot = rng.normal(size=(30, 3))
     assert_allclose(chassis_to_world(phi, world_to_chassis(phi, qdot)), qdot, atol=1e-13)
@@ -106,6 +111,18 @@ def test_power_through_the_wheels(friction: bool, draw_cases, geometric_wheel_ra
         power = result.traction_forces @ V_geometric
         scale = np.abs(result.traction_forces * V_geometric).sum() + np.abs(F * qdot).sum()
         assert_allclose(F @ qdot, power, rtol=1e-10, atol=1e-12 * scale)
+
+
+def test_the_paper_layout_gives_the_printed_matrix_exactly() -> None:
+    """The default layout is the paper's: wheels at -30, 90, 210 degrees, E of (1) as printed, to the bit."""
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        r, L = float(rng.uniform(0.02, 0.12)), float(rng.uniform(0.08, 0.5))
+        params = BaseParameters(wheel_radius=r, base_radius=L)
+        printed = np.array([[1 / (2 * r), math.sqrt(3) / (2 * r), L / r], [-1 / r, 0.0, L / r],
+                            [1 / (2 * r), -math.sqrt(3) / (2 * r), L / r]])
+        assert np.array_equal(wheel_matrix(params), printed)
+        assert_allclose([m.angle for m in wheel_mounts(params)], np.radians([-30.0, 90.0, 210.0]), rtol=1e-15)
 
 
 def test_default_parameters_are_a_small_base() -> None:

@@ -108,7 +108,7 @@ def test_port_hamiltonian_structure(friction: bool, draw_cases, geometric_wheel_
 
 
 MODULES = ['base_parameters', 'bond_graph', 'derived_constants', 'exceptions', 'integrators', 'kinematics', 'lagrange',
-           'newton', 'observables', 'pid', 'port_hamiltonian', 'validation']
+           'newton', 'observables', 'pid', 'port_hamiltonian', 'trigonometry', 'validation']
 
 
 @pytest.mark.parametrize('module_name', MODULES)

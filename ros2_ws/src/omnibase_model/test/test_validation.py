@@ -22,7 +22,8 @@ from omnibase_model import (
     validate_state,
 )
 
-FIELDS = [field.name for field in dataclasses.fields(BaseParameters)]
+LAYOUT = ('first_wheel_angle', 'wheel_axis_signs')
+FIELDS = [field.name for field in dataclasses.fields(BaseParameters) if field.name not in LAYOUT]
 BAD_VALUES = {
     'nan': math.nan,
     'inf': math.inf,
@@ -46,6 +47,22 @@ def test_parameter_error_names_the_field(field: str, bad: str) -> None:
         BaseParameters(**{field: BAD_VALUES[bad]})
     assert info.value.field == field
     assert isinstance(info.value, OmnibaseError) and isinstance(info.value, ValueError)
+
+
+@pytest.mark.parametrize('field, bad', [
+    ('first_wheel_angle', math.nan), ('first_wheel_angle', math.inf), ('first_wheel_angle', True),
+    ('first_wheel_angle', '0.1'), ('first_wheel_angle', None), ('wheel_axis_signs', (1, 1)),
+    ('wheel_axis_signs', (1, 1, 0)), ('wheel_axis_signs', (1, 1, 1.5)), ('wheel_axis_signs', (True, 1, 1)),
+    ('wheel_axis_signs', 'abc'), ('wheel_axis_signs', 1), ('wheel_axis_signs', (1, 1, math.nan))])
+def test_layout_errors_name_the_field(field: str, bad: object) -> None:
+    with pytest.raises(ParameterError, match=field) as info:
+        BaseParameters(**{field: bad})
+    assert info.value.field == field
+
+
+def test_layout_values_are_kept() -> None:
+    params = BaseParameters(first_wheel_angle=-2.5, wheel_axis_signs=(-1, 1.0, -1))
+    assert (params.first_wheel_angle, params.wheel_axis_signs) == (-2.5, (-1, 1, -1))
 
 
 def test_from_mapping() -> None:
@@ -112,6 +129,8 @@ def test_within_bound_agrees_with_numpy_on_every_value_class() -> None:
     classes = [math.nan, math.inf, -math.inf, 1e308, -3.4e38, 1e19, 5e-324, -0.0, 0.3, STATE_BOUND / 2]
     for _ in range(2000):
         state = rng.choice(classes, size=9, p=[0.02] * 6 + [0.1, 0.1, 0.58, 0.1]).tolist()
-        reference = bool(np.all(np.isfinite(state)) and np.sum(np.abs(state)) < STATE_BOUND)
+        reference = bool(np.all(np.isfinite(state)) and math.hypot(*state) < STATE_BOUND)
         assert within_bound(state) == reference, state
     assert not within_bound([0.0] * 9, math.nan) and not within_bound([1e49] * 9, 1e50)
+    assert not within_bound([0.0] * 9, 0.0, math.inf) and not within_bound([0.0] * 9, -1e60, 1e60)  # no cancellation
+    assert within_bound([STATE_BOUND / 4] * 9, 0.0) and not within_bound([STATE_BOUND / 2.9] * 9, 0.0)  # norm, not sum

@@ -8,7 +8,8 @@ base (``odom`` -> ``base_link``: x, y and yaw) followed by each joint's transfor
 .. math:: T_j(\\theta) = T(\\mathit{xyz}, \\mathit{rpy})\\, \\mathrm{Rot}(\\mathit{axis}, \\theta)
 
 The quaternion of each joint is the constant origin rotation times the axis-angle rotation,
-multiplied out in scalar form (it runs for every state message).
+multiplied out in scalar form (it runs for every state message), its sines and cosines from
+:func:`omnibase_model.trigonometry.sin_cos` (the same bits on every machine).
 """
 from __future__ import annotations
 
@@ -17,6 +18,8 @@ import math
 import xml.etree.ElementTree as ElementTree
 from collections.abc import Sequence
 from dataclasses import dataclass
+
+from omnibase_model.trigonometry import sin_cos
 
 from .cdr import ENCAPSULATION, CdrLayout
 
@@ -53,16 +56,16 @@ class Joint:
 
 def quaternion_from_rpy(rpy: Vector) -> Quaternion:
     """URDF's fixed-axis roll, pitch, yaw (R = Rz(yaw) Ry(pitch) Rx(roll)) as a quaternion."""
-    cr, sr = math.cos(0.5 * rpy[0]), math.sin(0.5 * rpy[0])
-    cp, sp = math.cos(0.5 * rpy[1]), math.sin(0.5 * rpy[1])
-    cy, sy = math.cos(0.5 * rpy[2]), math.sin(0.5 * rpy[2])
+    sr, cr = sin_cos(0.5 * rpy[0])
+    sp, cp = sin_cos(0.5 * rpy[1])
+    sy, cy = sin_cos(0.5 * rpy[2])
     return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
             cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
 
 
 def _axis_angle(axis: Vector, angle: float) -> Quaternion:
-    s = math.sin(0.5 * angle)
-    return (axis[0] * s, axis[1] * s, axis[2] * s, math.cos(0.5 * angle))
+    s, c = sin_cos(0.5 * angle)
+    return (axis[0] * s, axis[1] * s, axis[2] * s, c)
 
 
 def _product(a: Quaternion, b: Quaternion) -> Quaternion:
@@ -92,7 +95,7 @@ def parse_joints(urdf: str) -> tuple[Joint, ...]:
             raise ValueError(f'joint {name!r} has no parent or child link')
         origin = element.find('origin')
         axis = _vector(element.find('axis'), 'xyz', '1 0 0', name)
-        norm = math.sqrt(sum(a * a for a in axis))
+        norm = math.sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2])
         if not math.isfinite(norm) or norm == 0.0:
             raise ValueError(f'joint {name!r} has no usable axis {axis}')
         joints.append(Joint(name, parent.get('link', ''), child.get('link', ''),

@@ -1,13 +1,14 @@
 """The base's URDF (``robot_description``), generated from the parameters the simulator integrates.
 
-Geometry from E of (1): wheel i drives along d_i = r (E_i1, E_i2), so it sits at the angle
-alpha_i = atan2(-d_ix, d_iy) (-30, 90, 210 degrees) at distance L = r E_i3 from the centre, and
-spins about the inward radial axis -(cos alpha_i, sin alpha_i, 0), whose cross product with the
-ground normal z is d_i: a positive joint rate rolls the wheel along d_i.  ``base_link`` lies on
-the ground under the centre (odom -> base_link has z = 0), the wheel axles at height r.
+Geometry from the wheel layout that E of (1) is built from (:func:`omnibase_model.wheel_mounts`):
+wheel i sits at the angle alpha_i (the paper's -30, 90, 210 degrees) at distance L from the
+centre, and spins about the inward radial axis -s_i (cos alpha_i, sin alpha_i, 0), whose cross
+product with the ground normal z is s_i d_i: a positive joint rate rolls the wheel along s_i d_i,
+as row i of E says.  ``base_link`` lies on the ground under the centre (odom -> base_link has
+z = 0), the wheel axles at height r.
 
 Each wheel joint frame is the parent turned by alpha_i about z (its x axis points outwards), so
-the joint axis is (-1, 0, 0) there.  Visuals: a chassis disc with a nose on +x, and per wheel a hub,
+the joint axis is (-s_i, 0, 0) there.  Visuals: a chassis disc with a nose on +x, and per wheel a hub,
 a coloured spoke and rollers on the rim, so that the wheel's rotation shows.  Links and joints
 carry ``frame_prefix``, as the simulator's joint_states and frames do (robot_state_publisher then
 runs with an empty frame_prefix).
@@ -16,27 +17,22 @@ from __future__ import annotations
 
 import math
 
-from omnibase_model import BaseParameters, wheel_matrix
+from omnibase_model import BaseParameters, sin_cos, wheel_mounts
 from omnibase_ros.contract import CHASSIS_FRAME, WHEEL_JOINTS, wheel_link
 from omnibase_ros.transforms import Joint
 
 __all__ = ['ROLLERS_PER_WHEEL', 'urdf', 'wheel_joints']
 
 ROLLERS_PER_WHEEL = 10
-_WHEEL_AXIS = (-1.0, 0.0, 0.0)  # in the joint frame: the inward radial direction
 
 
 def wheel_joints(params: BaseParameters, frame_prefix: str = '') -> tuple[Joint, ...]:
-    """The three continuous wheel joints in the order of E, from E itself (1)."""
-    r = params.wheel_radius
-    joints = []
-    for name, row in zip(WHEEL_JOINTS, wheel_matrix(params)):
-        dx, dy, distance = r * row[0], r * row[1], r * row[2]  # d_i and L from V_r = r E eta (1)
-        alpha = math.atan2(-dx, dy)
-        joints.append(Joint(frame_prefix + name, frame_prefix + CHASSIS_FRAME, frame_prefix + wheel_link(name),
-                            (distance * math.cos(alpha), distance * math.sin(alpha), r), (0.0, 0.0, alpha),
-                            _WHEEL_AXIS))
-    return tuple(joints)
+    """The three continuous wheel joints in the order of E, from the layout E is built from (1)."""
+    r, L = params.wheel_radius, params.base_radius
+    return tuple(Joint(frame_prefix + name, frame_prefix + CHASSIS_FRAME, frame_prefix + wheel_link(name),
+                       (L * mount.cos, L * mount.sin, r), (0.0, 0.0, mount.angle),
+                       (-1.0 * mount.axis_sign, 0.0, 0.0))  # the inward radial direction times s_i
+                 for name, mount in zip(WHEEL_JOINTS, wheel_mounts(params)))
 
 
 def _numbers(*values: float) -> str:
@@ -71,7 +67,8 @@ def _wheel_visuals(r: float) -> str:
     for k in range(ROLLERS_PER_WHEEL):
         beta = 2.0 * math.pi * k / ROLLERS_PER_WHEEL
         rim = r - roller
-        parts.append(_visual(_cylinder(roller, 2.2 * roller), (0.0, rim * math.cos(beta), rim * math.sin(beta)),
+        sin, cos = sin_cos(beta)
+        parts.append(_visual(_cylinder(roller, 2.2 * roller), (0.0, rim * cos, rim * sin),
                              (beta, 0.0, 0.0), 'roller'))
     return ''.join(parts)
 

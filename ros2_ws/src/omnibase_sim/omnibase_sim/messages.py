@@ -6,11 +6,11 @@ rclpy's conversion of message objects would cost more than the physics at these 
 """
 from __future__ import annotations
 
-import math
 import struct
 from collections.abc import Sequence
 from typing import NamedTuple
 
+from omnibase_model.trigonometry import sin_cos
 from omnibase_ros.cdr import ENCAPSULATION, CdrLayout, CdrReader
 from omnibase_ros.contract import CHASSIS_FRAME, FIXED_FRAME, wheel_joint_names
 from omnibase_ros.transforms import Joint, TransformMessage
@@ -105,7 +105,7 @@ class StateMessages:
         """The state messages at ``snap`` as CDR bytes; the TFMessage only with ``transform``."""
         stamp = divmod(snap.time_ns, 1_000_000_000)
         x, y, yaw = snap.pose
-        qz, qw = math.sin(0.5 * yaw), math.cos(0.5 * yaw)  # rotation about z by yaw
+        qz, qw = sin_cos(0.5 * yaw)  # rotation about z by yaw
         seen = snap.observed
         vx, vy, wz = seen.twist
         fx, fy, tz = seen.chassis_wrench

@@ -260,10 +260,8 @@ class PhysicsLoop:
         sim = self._sim
         if take_commands and not self.lockstep:
             self._take_commands()
-        if latch:
-            sim.latch()
         try:
-            expired = sim.step()
+            expired = sim.step(latch)
         except StepRefusedError as error:
             self._log(LoopEvent.STEP_REFUSED, f'physics: {error}; inputs dropped')
             expired = False

@@ -18,11 +18,9 @@ import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
-import numpy as np
-from omnibase_model import (BaseParameters, MidpointIntegrator, Observation, StateReadout, chassis_to_world,
-                            hamiltonian, mass_matrix, validate_state)
+from omnibase_model import BaseParameters, MidpointIntegrator, Observation, StateReadout, validate_state
 from omnibase_model.exceptions import StepRefusedError
-from omnibase_model.validation import as_vector, within_bound
+from omnibase_model.validation import STATE_BOUND, as_vector
 
 from .input_checks import clip_torque
 
@@ -30,6 +28,8 @@ __all__ = ['NS_PER_S', 'Simulation', 'Snapshot']
 
 NS_PER_S = 1_000_000_000
 _ZERO = (0.0, 0.0, 0.0)
+_NEVER = 2**63
+_BOUND_SQUARED = STATE_BOUND * STATE_BOUND
 
 
 class Snapshot(NamedTuple):
@@ -74,17 +74,17 @@ class Simulation:
         self.params = params
         self.physics_rate = physics_rate
         self._integrator = MidpointIntegrator(params, 1.0 / physics_rate)
+        self._step = self._integrator.step
         self._readout = StateReadout(params)
         self._torque_limit = torque_limit
-        self.command_timeout = command_timeout
         self.steps = 0
         """Physics steps since start; sim time never goes back, not even on reset."""
+        self.time_ns = 0
+        """Sim time (ns), ``steps * 1e9 // physics_rate``."""
+        self._torque_since_ns: int | None = None
+        self._wrench_until_ns: int | None = None
+        self.command_timeout = command_timeout
         self.reset(pose, twist)
-
-    @property
-    def time_ns(self) -> int:
-        """Sim time (ns)."""
-        return self.steps * NS_PER_S // self.physics_rate
 
     @property
     def command_timeout(self) -> float:
@@ -94,6 +94,23 @@ class Simulation:
     @command_timeout.setter
     def command_timeout(self, seconds: float) -> None:
         self._timeout_ns = round(seconds * NS_PER_S)
+        self._schedule()
+
+    @property
+    def steps_since_reset(self) -> int:
+        """Physics steps since the last reset (or the start)."""
+        return self.steps - self._reset_step
+
+    def _step_at(self, time_ns: int) -> int:
+        """The first step whose time (steps * 1e9 // physics_rate) is at least ``time_ns``."""
+        return -(-time_ns * self.physics_rate // NS_PER_S)
+
+    def _schedule(self) -> None:
+        """The next step at which the held torque expires or the wrench ends (what step() checks)."""
+        due = [self._step_at(self._torque_since_ns + self._timeout_ns + 1)] if self._torque_since_ns is not None else []
+        if self._wrench_until_ns is not None:
+            due.append(self._step_at(self._wrench_until_ns))
+        self._next_event = min(due, default=_NEVER)
 
     @property
     def torque_limit(self) -> float:
@@ -109,19 +126,19 @@ class Simulation:
 
     def reset(self, pose: Sequence[float], twist: Sequence[float] = _ZERO) -> None:
         """Put the base at ``pose`` moving with ``twist``, wheel angles zero; inputs and energy restart."""
-        pose = as_vector(pose, 'pose', 3)
-        qdot = chassis_to_world(pose[2], as_vector(twist, 'twist', 3))  # (1)
-        momentum = mass_matrix(self.params) @ qdot  # ptilde = M qdot (19)
-        self.state = validate_state(np.concatenate([pose, momentum, np.zeros(3)]))
+        x, y, yaw = as_vector(pose, 'pose', 3).tolist()
+        momentum = self._readout.momentum(yaw, as_vector(twist, 'twist', 3).tolist())  # ptilde = M R^T eta (19), (1)
+        self.state = validate_state([x, y, yaw, *momentum, 0.0, 0.0, 0.0])
         self._u = [0.0] * 6
         self._pending_torque: list[float] | None = None
         self._pending_wrench: tuple[list[float], int] | None = None
-        self._torque_since_ns: int | None = None
-        self._wrench_until_ns: int | None = None
+        self._torque_since_ns = None
+        self._wrench_until_ns = None
+        self._schedule()
         self.supplied_energy = 0.0
         self.dissipated_energy = 0.0
-        self._h0 = hamiltonian(self.params, self.state[:6])
-        self.steps_since_reset = 0
+        self._h0 = self._readout.observe(self.state, self._u).hamiltonian  # (19)
+        self._reset_step = self.steps
 
     def command(self, torque: Sequence[float]) -> bool:
         """Make a validated torque pending, clipped to the limit; return whether it was clipped."""
@@ -134,6 +151,8 @@ class Simulation:
 
     def latch(self) -> None:
         """Apply the pending torque and wrench from now on."""
+        if self._pending_torque is None and self._pending_wrench is None:
+            return
         now = self.time_ns
         if self._pending_torque is not None:
             self._set_input(self._u[:3], self._pending_torque)
@@ -144,9 +163,11 @@ class Simulation:
             self._set_input(wrench, self._u[3:])
             self._wrench_until_ns = now + duration_ns
             self._pending_wrench = None
+        self._schedule()
 
-    def step(self) -> bool:
-        """Advance one dt; return True when the held torque expired at this step (it is now zero).
+    def step(self, latch: bool = False) -> bool:
+        """Advance one dt (after :meth:`latch` with ``latch``); return True when the held torque expired
+        at this step (it is now zero).
 
         Raises
         ------
@@ -155,6 +176,26 @@ class Simulation:
             :data:`~omnibase_model.validation.STATE_BOUND`: the time advanced, the state is the one
             before the step, and the held and pending inputs are dropped (zero).
         """
+        if latch and (self._pending_torque is not None or self._pending_wrench is not None):
+            self.latch()
+        expired = False
+        if self.steps >= self._next_event:
+            expired = self._end_inputs()
+        state = self.state
+        before = state[:]
+        supplied, dissipated = self._step(state, self._u)
+        steps = self.steps = self.steps + 1
+        self.time_ns = steps * NS_PER_S // self.physics_rate
+        x, y, phi, p1, p2, p3, t1, t2, t3 = state  # omnibase_model.validation.within_bound, written out
+        if not (x * x + y * y + phi * phi + p1 * p1 + p2 * p2 + p3 * p3 + t1 * t1 + t2 * t2 + t3 * t3
+                + supplied * supplied + dissipated * dissipated) < _BOUND_SQUARED:
+            self._refuse(before)
+        self.supplied_energy += supplied
+        self.dissipated_energy += dissipated
+        return expired
+
+    def _end_inputs(self) -> bool:
+        """At the step of :meth:`_schedule`: zero the torque held too long, end the wrench; whether the torque expired."""
         now = self.time_ns
         expired = self._torque_since_ns is not None and now - self._torque_since_ns > self._timeout_ns
         if expired:
@@ -163,14 +204,7 @@ class Simulation:
         if self._wrench_until_ns is not None and now >= self._wrench_until_ns:
             self._set_input(_ZERO, self._u[3:])
             self._wrench_until_ns = None
-        before = self.state[:]
-        supplied, dissipated = self._integrator.step(self.state, self._u)
-        self.steps += 1
-        self.steps_since_reset += 1
-        if not within_bound(self.state, abs(supplied) + abs(dissipated)):
-            self._refuse(before)
-        self.supplied_energy += supplied
-        self.dissipated_energy += dissipated
+        self._schedule()
         return expired
 
     def _refuse(self, before: list[float]) -> None:
@@ -180,6 +214,7 @@ class Simulation:
         self._set_input(_ZERO, _ZERO)
         self._pending_torque = self._pending_wrench = None
         self._torque_since_ns = self._wrench_until_ns = None
+        self._schedule()
         raise StepRefusedError(self.time_ns, u)
 
     def snapshot(self) -> Snapshot:

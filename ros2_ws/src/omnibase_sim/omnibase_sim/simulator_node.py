@@ -90,14 +90,15 @@ _THROTTLE_S = 2.0
 _MATCH_POLL_S = 0.1  # s, wall: lockstep, looks at the matched peers
 
 MATCHED_LINE = ('lockstep: matched {} /clock, {} joint_states and {} odom subscriber(s), '
-                '{} wheel_torque_cmd publisher(s)')
+                '{} wheel_torque_cmd publisher(s); {} energy and {} rolling_forces subscriber(s)')
 """The simulator's log line (lockstep) whenever these counts change."""
 _MATCHED = re.compile(re.escape(MATCHED_LINE).replace(r'\{\}', r'(\d+)'))
 
 
 def peers_matched(output: str, needed: Sequence[int]) -> bool:
     """Whether the last :data:`MATCHED_LINE` in a simulator's ``output`` counts at least ``needed``
-    (/clock, joint_states and odom readers, wheel_torque_cmd writers); False before the first."""
+    (/clock, joint_states and odom readers, wheel_torque_cmd writers, then optionally energy and
+    rolling_forces readers); False before the first."""
     lines = _MATCHED.findall(output)
     return bool(lines) and all(int(have) >= need for have, need in zip(lines[-1], needed))
 
@@ -209,7 +210,8 @@ class SimulatorNode(Node):
     def _report_matches(self) -> None:
         """Lockstep: a log line whenever the matched peers change (an orchestrator resumes once they are all there)."""
         matches = (self._clock_pub.get_subscription_count(), self._joint_pub.get_subscription_count(),
-                   self._odom_pub.get_subscription_count(), self._command_sub.get_publisher_count())
+                   self._odom_pub.get_subscription_count(), self._command_sub.get_publisher_count(),
+                   self._energy_pub.get_subscription_count(), self._rolling_pub.get_subscription_count())
         if matches != self._matches:
             self._matches = matches
             self.get_logger().info(MATCHED_LINE.format(*matches))

@@ -5,7 +5,6 @@ deserialiser and by length; rosbags zeroes the padding, and is compared byte for
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
@@ -13,7 +12,7 @@ import pytest
 pytest.importorskip('rclpy')
 
 from nav_msgs.msg import Odometry  # noqa: E402
-from omnibase_model import BaseParameters  # noqa: E402
+from omnibase_model import BaseParameters, sin_cos  # noqa: E402
 from omnibase_msgs.msg import EnergyState, RollingForces, WheelTorqueCommand  # noqa: E402
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
@@ -62,7 +61,7 @@ def _expected(snap, prefix: str) -> dict[str, object]:
     _stamp(odom, snap.time_ns)
     odom.header.frame_id, odom.child_frame_id = prefix + 'odom', prefix + 'base_link'
     odom.pose.pose.position.x, odom.pose.pose.position.y = x, y
-    odom.pose.pose.orientation.z, odom.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    odom.pose.pose.orientation.z, odom.pose.pose.orientation.w = sin_cos(yaw / 2)  # (its accuracy: test_trigonometry)
     odom.pose.covariance = np.diag(POSE_COVARIANCE).ravel()
     odom.twist.twist.linear.x, odom.twist.twist.linear.y, odom.twist.twist.angular.z = seen.twist
     odom.twist.covariance = np.diag(TWIST_COVARIANCE).ravel()
@@ -108,6 +107,7 @@ def test_transform_payload_equals_rosbags_serialisation() -> None:
     t = typestore.types
     for snap in _snapshots(5):
         x, y, yaw = snap.pose
+        qz, qw = sin_cos(yaw / 2)
         sec, nanosec = divmod(snap.time_ns, 1_000_000_000)
         transform = t['geometry_msgs/msg/TransformStamped'](
             header=t['std_msgs/msg/Header'](stamp=t['builtin_interfaces/msg/Time'](sec=sec, nanosec=nanosec),
@@ -115,7 +115,7 @@ def test_transform_payload_equals_rosbags_serialisation() -> None:
             child_frame_id='robot/base_link',
             transform=t['geometry_msgs/msg/Transform'](
                 translation=t['geometry_msgs/msg/Vector3'](x=x, y=y, z=0.0),
-                rotation=t['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))))
+                rotation=t['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=qz, w=qw)))
         expected = typestore.serialize_cdr(t['tf2_msgs/msg/TFMessage'](transforms=[transform]), 'tf2_msgs/msg/TFMessage')
         messages = StateMessages('robot/', [0.0] * 6, [0.0] * 6)
         assert messages.serialize(snap).transform == bytes(expected)

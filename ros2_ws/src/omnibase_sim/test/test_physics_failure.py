@@ -16,7 +16,7 @@ from omnibase_sim.simulator_node import SimulatorNode  # noqa: E402
 
 
 def test_a_failing_step_is_logged_and_shuts_the_context_down(monkeypatch, capfd) -> None:
-    def broken_step(self) -> bool:
+    def broken_step(self, latch: bool = False) -> bool:
         raise RuntimeError('integrator exploded')
 
     monkeypatch.setattr(simulation.Simulation, 'step', broken_step)

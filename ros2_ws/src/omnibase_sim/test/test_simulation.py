@@ -175,3 +175,26 @@ def test_a_step_that_would_poison_the_state_is_refused_and_the_last_good_state_k
     offline = MidpointIntegrator(BaseParameters(), 1e-3)
     offline.step(good, [0.0] * 6)
     assert sim.state == good
+
+
+def test_the_step_refuses_exactly_what_within_bound_refuses() -> None:
+    """The bound check Simulation.step writes out against the model's within_bound, on states of every value
+    class (NaN, Inf, beyond and within the bound, tiny): refused exactly when within_bound says no."""
+    from omnibase_model.validation import STATE_BOUND, within_bound
+    rng = np.random.default_rng(16)
+    classes = [math.nan, math.inf, -1e308, 1e60, STATE_BOUND / 2, 1e19, 5e-324, -0.0, 0.3, -2.0]
+    sim, offline = Simulation(BaseParameters(), 1000), MidpointIntegrator(BaseParameters(), 1e-3)
+    refused = 0
+    for _ in range(500):
+        state = rng.choice(classes, size=9, p=[0.01, 0.01, 0.01, 0.01, 0.06, 0.1, 0.1, 0.1, 0.3, 0.3]).tolist()
+        after = list(state)
+        supplied, dissipated = offline.step(after, [0.0] * 6)
+        sim.state = list(state)
+        try:
+            sim.step()
+            kept = True
+        except StepRefusedError:
+            kept = False
+        assert kept == within_bound(after, supplied, dissipated), state
+        refused += not kept
+    assert 20 < refused < 480  # both outcomes tested

@@ -49,7 +49,12 @@ def _expected_odom(params: BaseParameters, state: list[float]) -> list[float]:
 
 
 def _drive_lockstep(client, law, periods: int, timeout: float = 120.0) -> None:
-    """Answer every joint state with ``law(joint_state)``, stamped with its stamp, ``periods`` times."""
+    """Answer every joint state with ``law(joint_state)``, stamped with its stamp, ``periods`` times.
+
+    The first answer waits until the simulator has matched every subscription of the client: it
+    holds t = 0 for the joint states and the command only, and the rest (rolling_forces) is read from 10 ms on.
+    """
+    client.wait_for_services()
     client.wait_for_command_link()
     answered = 0
 
