@@ -81,6 +81,16 @@ def test_the_lyapunov_metric_takes_the_redone_step_of_each_stamp() -> None:
     v = state['lyapunov'][kept]
     rises = np.diff(v)
     metric = lyapunov_increase(state)
-    assert metric.increases == int(np.sum(rises > 0.0))
+    assert metric.increases == int(np.sum(rises > 1e-12 * np.max(np.abs(v))))  # beyond round-off
     assert metric.max_increase == float(np.max(rises))
     assert metric.at_time == float(state.t[kept][int(np.argmax(rises)) + 1])
+
+
+def test_a_rise_of_v_by_round_off_is_not_counted() -> None:
+    """V held at 2 J with its last bit moving (the round-off of a changed order of operations), then one
+    real rise: one rise counted, the largest the real one."""
+    v = [2.0, np.nextafter(2.0, 3.0), 2.0, np.nextafter(2.0, 3.0), 2.5, 2.4]
+    state = _series(CONTROLLER_STATE_TOPIC, [k * PERIOD_NS for k in range(len(v))], lyapunov=v)
+    metric = lyapunov_increase(state)
+    assert metric.increases == 1 and metric.max_increase == 2.5 - np.nextafter(2.0, 3.0)
+

@@ -64,6 +64,11 @@ class EnergyBalance:
     dissipated_energy: float
 
 
+ROUND_OFF = 1e-12
+"""Relative size of a rise of V that is round-off, not a rise (V's last bits move with any change of the
+order of operations; a rise of one ulp is not counted)."""
+
+
 @dataclass(frozen=True)
 class LyapunovIncrease:
     """Rises of V between consecutive controller samples (Sec. IV)."""
@@ -73,7 +78,7 @@ class LyapunovIncrease:
     at_time: float | None
     """Stamp (s) of the sample after the largest rise; None when V never rises."""
     increases: int
-    """How many steps rise."""
+    """How many steps rise beyond round-off (:data:`ROUND_OFF` times the largest |V|)."""
     max_increase_zero_command: float | None = None
     """Largest rise while the command held is zero (J); None without commands or such steps."""
 
@@ -188,7 +193,8 @@ def energy_balance(energy: Series) -> EnergyBalance:
 
 
 def lyapunov_increase(controller_state: Series, cmd_vel: Series | None = None) -> LyapunovIncrease:
-    """Largest increase of V between consecutive samples (J; 0 when V never rises), and when.
+    """Largest increase of V between consecutive samples (J; 0 when V never rises), when, and how many rise
+    beyond round-off.
 
     With the commands, also the largest increase while the command held is zero: Sec. IV's
     Omega_r* = 0, where V may rise only by discretisation effects.
@@ -197,7 +203,7 @@ def lyapunov_increase(controller_state: Series, cmd_vel: Series | None = None) -
     last = np.append(stamps[1:] != stamps[:-1], True)  # a step redone with a late command: the redone one
     v, t, log_t = controller_state['lyapunov'][last], controller_state.t[last], controller_state.log_t[last]
     steps = np.diff(v)
-    rising = steps > 0.0
+    rising = steps > ROUND_OFF * float(np.max(np.abs(v), initial=0.0))
     largest, at_time, at_rest_largest = 0.0, None, None
     if rising.any():
         k = int(np.argmax(steps))

@@ -7,7 +7,10 @@ graph: ``publish_clock`` every ``clock_period_steps`` steps and with each state,
 running free, ``peers_ready`` before a lockstep start, ``log`` and ``on_failure``.  One
 condition variable (:attr:`PhysicsLoop.lock`) guards the simulation: the physics thread holds it
 for each step and its publications, every input (:meth:`~PhysicsLoop.command`,
-:meth:`~PhysicsLoop.push`, :meth:`~PhysicsLoop.reset`, :meth:`~PhysicsLoop.step`) takes it.
+:meth:`~PhysicsLoop.push`, :meth:`~PhysicsLoop.reset`, :meth:`~PhysicsLoop.step`) takes it through
+:attr:`PhysicsLoop.turn`, which counts the thread in: unpaced, the physics thread would take the
+lock back within a microsecond of freeing it and starve the others, so after a step it waits until
+those counted in have had it.
 
 The protocol:
 
@@ -37,7 +40,7 @@ import enum
 import time
 import traceback
 from collections.abc import Callable, Sequence
-from threading import Condition, Event, Thread, current_thread
+from threading import Condition, Event, Lock, Thread, current_thread
 
 from omnibase_model.exceptions import StepRefusedError
 
@@ -49,6 +52,8 @@ __all__ = ['NAP_S', 'LoopEvent', 'PhysicsLoop']
 NAP_S = 0.01
 """Pacing sleeps up to this (s) are uninterruptible ``sleep`` calls (cheaper than Event.wait); also
 the poll period of the lockstep peers wait."""
+_LET_IN_POLL_S = 50e-6  # s: how often the physics thread looks whether a waiting thread got the lock
+_LET_IN_S = 0.01  # s: the longest it lets them in for (a thread that took the lock may hold it on)
 
 
 class LoopEvent(enum.Enum):
@@ -62,6 +67,35 @@ class LoopEvent(enum.Enum):
     """A step would have left the state non-finite or huge: possibly every step."""
     TORQUE_EXPIRED = 'torque expired'
     """The held torque outlived ``command_timeout``: possibly every command."""
+
+
+class _Turns:
+    """The simulation's lock as the other threads take it: they count themselves in first, so that the
+    physics thread, which would take the lock again at once (unpaced, a lock freed and taken back within
+    a microsecond), lets them have it (:meth:`let_in`)."""
+
+    def __init__(self, lock: Condition) -> None:
+        self._lock = lock
+        self._count = Lock()
+        self.waiting = 0
+        """Threads counted in and not yet holding the lock."""
+
+    def __enter__(self) -> Condition:
+        with self._count:
+            self.waiting += 1
+        self._lock.acquire()
+        with self._count:
+            self.waiting -= 1
+        return self._lock
+
+    def __exit__(self, *exc: object) -> None:
+        self._lock.release()
+
+    def let_in(self) -> None:
+        """Physics thread, lock not held: wait until each counted thread holds (or held) the lock."""
+        deadline = time.monotonic() + _LET_IN_S
+        while self.waiting and time.monotonic() < deadline:
+            time.sleep(_LET_IN_POLL_S)
 
 
 class PhysicsLoop:
@@ -121,6 +155,7 @@ class PhysicsLoop:
         self._peers_ready, self._set_priority, self._log, self._on_failure = peers_ready, set_priority, log, on_failure
         self._clock, self._sleep = clock, sleep
         self._lock = Condition()
+        self._turns = _Turns(self._lock)
         self._wake = Event()
         self._paused = start_paused
         self._started = False  # whether the initial /clock and state went out
@@ -136,8 +171,14 @@ class PhysicsLoop:
 
     @property
     def lock(self) -> Condition:
-        """The re-entrant lock of the simulation; hold it to change what a step reads."""
+        """The re-entrant lock of the simulation (the condition its waits use)."""
         return self._lock
+
+    @property
+    def turn(self) -> _Turns:
+        """The lock as another thread takes it (``with loop.turn:``) to change what a step reads: counted
+        in, so that the physics thread lets it in after its step."""
+        return self._turns
 
     @property
     def paused(self) -> bool:
@@ -195,6 +236,8 @@ class PhysicsLoop:
             if self._paused or self._stopping or (self.lockstep and boundary and not self._await_answer()):
                 return not self._stopping
             self._advance(latch=boundary or not self.lockstep, take_commands=self.pacer.wakeup)
+        if self._turns.waiting:
+            self._turns.let_in()
         return True
 
     def _schedule(self) -> None:
@@ -295,7 +338,7 @@ class PhysicsLoop:
 
         Returns whether it was clipped to the simulation's torque limit.
         """
-        with self._lock:
+        with self._turns:
             clipped = self._sim.command(torque)
             self._answered_ns = stamp_ns
             if (self._parked and stamp_ns == self._sim.time_ns and self.pacer.factor == 0
@@ -307,12 +350,12 @@ class PhysicsLoop:
 
     def push(self, wrench: Sequence[float], duration: float) -> None:
         """A validated fixed-frame wrench, to act for ``duration`` s of sim time from the next latch."""
-        with self._lock:
+        with self._turns:
             self._sim.push(wrench, duration)
 
     def reset(self, pose: Sequence[float], twist: Sequence[float]) -> None:
         """Put the base at a validated ``pose`` with ``twist`` (sim time runs on)."""
-        with self._lock:
+        with self._turns:
             self._sim.reset(pose, twist)
 
     def pause(self) -> bool:
@@ -324,7 +367,7 @@ class PhysicsLoop:
         return self._set_paused(False)
 
     def _set_paused(self, paused: bool) -> bool:
-        with self._lock:
+        with self._turns:
             changed = self._paused != paused
             self._paused = paused
             self._lock.notify_all()
@@ -337,7 +380,7 @@ class PhysicsLoop:
         The first call publishes the start state first; lockstep latches inputs at the boundaries
         only and waits for no answer.
         """
-        with self._lock:
+        with self._turns:
             if not self._paused:
                 return False
             self._publish_initial_state()
@@ -352,7 +395,7 @@ class PhysicsLoop:
 
     def stop(self, timeout: float = 5.0) -> bool:
         """End the physics thread (joined up to ``timeout`` s unless called from it); False if already stopping."""
-        with self._lock:
+        with self._turns:
             if self._stopping:
                 return False
             self._stopping = True

@@ -270,7 +270,7 @@ class SimulatorNode(Node):
         return self._set_paused(False, response)
 
     def _set_paused(self, paused: bool, response: Trigger.Response) -> Trigger.Response:
-        with self._loop.lock:
+        with self._loop.turn:
             changed = self._loop.pause() if paused else self._loop.resume()
             now = self._sim.time_ns / NS_PER_S
         word = 'paused' if paused else 'running'
@@ -280,7 +280,7 @@ class SimulatorNode(Node):
 
     def _on_step(self, request: StepSimulation.Request,
                  response: StepSimulation.Response) -> StepSimulation.Response:
-        with self._loop.lock:
+        with self._loop.turn:
             if request.steps > MAX_STEPS_PER_CALL:
                 response.success = False
                 response.message = f'refused: at most {MAX_STEPS_PER_CALL} steps per call'
@@ -304,7 +304,7 @@ class SimulatorNode(Node):
 
     def _on_parameters_changed(self, changes: Mapping[str, Any]) -> None:
         loop, pacer = self._loop, self._loop.pacer
-        with loop.lock:
+        with loop.turn:
             if 'publish_rate' in changes:
                 loop.state_period_steps = self._physics_rate // changes['publish_rate']
             if 'real_time_factor' in changes:
@@ -326,7 +326,7 @@ class SimulatorNode(Node):
     def _report_diagnostics(self) -> None:
         """Real-time factor and late steps since the last report: a log line and /diagnostics."""
         pacer = self._loop.pacer
-        with self._loop.lock:
+        with self._loop.turn:
             sim_ns = self._sim.time_ns
             report = self._rate_window.report(sim_ns, pacer.paced_steps, pacer.late_steps, pacer.factor,
                                               self._loop.paused)
