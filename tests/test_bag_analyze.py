@@ -123,7 +123,8 @@ def test_metrics_read_back_as_named_results(tmp_path: Path) -> None:
     path = tmp_path / 'out' / 'metrics.json'
     document = json.loads(path.read_text())
     assert list(document) == ['velocity_tracking', 'energy_balance', 'lyapunov', 'topics', 'missing_topics', 'bag',
-                              'figures']
+                              'figures', 'odometry_drift']
+    assert document['odometry_drift'] is None  # no ground truth beside the odometry
     assert list(document['velocity_tracking']) == ['rms_vx', 'rms_vy', 'rms_wz', 'samples']
     assert list(document['lyapunov']) == ['max_increase', 'at_time', 'increases', 'max_increase_zero_command']
     metrics = RunMetrics.read(path)
@@ -229,3 +230,55 @@ def test_until_refuses_what_is_not_a_stamp(tmp_path: Path, value: str, capsys) -
         main([str(tmp_path / 'missing'), '--until', value])
     assert exit_status.value.code == 2
     assert 'is not a stamp in seconds in [0, 1e9]' in capsys.readouterr().err
+
+
+def test_a_wheel_odometry_beside_the_ground_truth_gets_its_drift(tmp_path: Path) -> None:
+    """odom (a wheel odometry) and ground_truth/odom in one bag: both read (the longer name wins, not 'several
+    odom topics'), the drift at the shared stamps is the offset built in, and tracking is judged on the truth."""
+    from nav_msgs.msg import Odometry
+    from geometry_msgs.msg import TwistStamped
+    from omnibase_bag.analyze import analyze
+    from omnibase_bag.definitions import DefinitionSource
+    from omnibase_bag.writer import BagWriter
+    from omnibase_ros.conversions import time_from_ns, yaw_to_quaternion
+    from rclpy.serialization import serialize_message
+    definitions = DefinitionSource()
+    with BagWriter(tmp_path / 'drift') as bag:
+        channels = {name: bag.add_topic(name, type_name, definitions.definition(type_name)) for name, type_name in (
+            ('/odom', 'nav_msgs/msg/Odometry'), ('/ground_truth/odom', 'nav_msgs/msg/Odometry'),
+            ('/cmd_vel', 'geometry_msgs/msg/TwistStamped'))}
+        for k in range(101):
+            for name, drift in (('/odom', 0.001 * k), ('/ground_truth/odom', 0.0)):
+                odom = Odometry()
+                odom.header.stamp = time_from_ns(_ns(k))
+                odom.pose.pose.position.x = 0.01 * k + drift
+                odom.pose.pose.orientation = yaw_to_quaternion(0.02 * k + 0.5 * drift)
+                odom.twist.twist.linear.x = 0.3 + (0.0 if name == '/ground_truth/odom' else 1.0)  # truth tracks
+                bag.write(channels[name], _ns(k), serialize_message(odom), _ns(k))
+            command = TwistStamped()
+            command.header.stamp, command.twist.linear.x = time_from_ns(_ns(k)), 0.3
+            bag.write(channels['/cmd_vel'], _ns(k), serialize_message(command), _ns(k))
+    metrics = analyze(tmp_path / 'drift', tmp_path / 'analysis')
+    drift = metrics.odometry_drift
+    assert drift.samples == 101
+    assert drift.max_position_error == pytest.approx(0.1) and drift.final_position_error == pytest.approx(0.1)
+    assert drift.max_yaw_error == pytest.approx(0.05) and drift.final_yaw_error == pytest.approx(0.05)
+    assert metrics.velocity_tracking.rms_vx == pytest.approx(0.0, abs=1e-12)  # on the truth
+    assert 'ground_truth/odom' not in metrics.missing_topics
+    document = json.loads((tmp_path / 'analysis' / 'metrics.json').read_text())
+    assert document['odometry_drift']['max_position_error'] == pytest.approx(0.1)
+
+
+def test_a_run_with_array_torques_takes_the_commanded_torques_from_the_controller_state(tmp_path: Path) -> None:
+    """torque_output float64_array records no stamped wheel_torque_cmd: the torque series is then the
+    controller_state's (stamped), and the run is not reported as lacking it."""
+    from omnibase_bag.reader import BagReader
+    from omnibase_bag.series import read_series
+    _write_run(tmp_path / 'run', ALL - {'wheel_torque_cmd'})
+    run = read_series(BagReader(tmp_path / 'run'))
+    torques = run.get('wheel_torque_cmd')
+    assert 'wheel_torque_cmd' not in run.missing and len(torques) == N
+    assert list(torques.stamp_ns) == [_ns(k) for k in range(N)]
+    assert torques['torque'].tolist() == [[0.1, 0.2, 0.3]] * N
+    _write_run(tmp_path / 'bare', ALL - {'wheel_torque_cmd', 'controller_state'})
+    assert 'wheel_torque_cmd' in read_series(BagReader(tmp_path / 'bare')).missing

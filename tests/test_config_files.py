@@ -23,6 +23,8 @@ NAMESPACE = '/robot1'
 CHANGED = {'simulator': ('start_paused', True), 'controller': ('cmd_vel_timeout', 0.75),
            'recorder': ('discovery_period', 0.35)}
 """The one value set apart from the file's, per node: each differs from its default."""
+PACKAGES = {'simulator': 'omnibase_sim', 'controller': 'omnibase_control', 'recorder': 'omnibase_bag'}
+"""The package of each node (omnibase_bringup's files are overlays for them)."""
 
 
 def _command_line(node: str, tmp_path: Path) -> dict[str, Any]:
@@ -38,7 +40,8 @@ def _section(path: Path) -> tuple[str, dict[str, Any]]:
 
 
 def test_every_config_file_is_covered() -> None:
-    assert {path.stem for path in CONFIG_FILES} == {'simulator', 'controller', 'recorder'}
+    assert {path.stem for path in CONFIG_FILES} == {'simulator', 'controller', 'recorder', 'simulated_hardware'}
+    assert all(_section(path)[0].rsplit('/', 1)[-1] in CHANGED for path in CONFIG_FILES)
 
 
 @pytest.mark.slow
@@ -50,10 +53,10 @@ def test_config_file_reaches_the_namespaced_node(path: Path, tmp_path: Path, tes
     node = key.rsplit('/', 1)[-1]
     name, value = CHANGED[node]
     fixed = _command_line(node, tmp_path)
-    assert values[name] != value, f'{path}: {name} is already {value!r}'
+    assert values.get(name) != value, f'{path}: {name} is already {value!r}'
     override = tmp_path / 'override.yaml'
     override.write_text(yaml.safe_dump({key: {'ros__parameters': {name: value}}}))
-    package = path.parent.parent.name
+    package = PACKAGES[node]
     args = ['--ros-args', '--params-file', str(path), '--params-file', str(override), '-r', f'__ns:={NAMESPACE}',
             *(item for key, text in fixed.items() for item in ('-p', f'{key}:={text}'))]
     with NodeProcess(package, node, args=args) as process:

@@ -142,7 +142,7 @@ def test_the_recorded_path_calls_no_math_library_function_and_no_numpy() -> None
     from omnibase_sim.description import wheel_joints
     from omnibase_sim.messages import StateMessages, read_torque_command
     from omnibase_sim.simulation import Simulation
-    params = BaseParameters(wheel_friction=0.01, first_wheel_angle=0.3, wheel_axis_signs=(1, -1, 1))
+    params = BaseParameters(wheel_friction=0.01, first_wheel_angle=0.3, wheel_axis_directions=(1, -1, 1))
     sim = Simulation(params, 1000, torque_limit=1.0, pose=(0.1, -0.2, 0.7), twist=(0.2, 0.1, 1.5))
     messages = StateMessages('', [0.001] * 6, [0.001] * 6, wheel_joints(params))
     controller = WheelController(params, PidGains(kp=0.7, ki=8.75, kd=0.002), limits=CommandLimits(

@@ -113,7 +113,11 @@ def _simulator_parameters(path: Path) -> BaseParameters:
     specs = {spec.name: spec for spec in PHYSICAL_PARAMETERS}
     assert set(values) <= set(declared) and set(values) == set(specs)
     for key, value in values.items():
-        assert isinstance(value, float) and specs[key].minimum <= value <= specs[key].maximum, key
+        spec = specs[key]
+        if spec.kind is list:
+            assert spec.check(value) is None, key
+        else:
+            assert isinstance(value, float) and spec.minimum <= value <= spec.maximum, key
     return BaseParameters.from_mapping(values)
 
 

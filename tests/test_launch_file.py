@@ -1,9 +1,14 @@
 """bringup.launch.py parses and yields the nodes it promises (where `launch` is importable)."""
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
+import sys
+
 import pytest
 
-from ros_harness import INSTALL
+from ros_harness import INSTALL, Collector, spin_until
 
 launch = pytest.importorskip('launch', reason='the ROS `launch` package is not installed (stock installs have it)')
 launch_ros = pytest.importorskip('launch_ros', reason='launch_ros is not installed (stock installs have it)')
@@ -36,14 +41,31 @@ def test_declares_its_arguments() -> None:
     description = get_launch_description_from_python_launch_file(str(LAUNCH_FILE))
     names = {arg.name for arg in description.get_launch_arguments()}
     assert names == {'namespace', 'use_sim_time', 'params_file', 'record', 'bag', 'live_view',
-                     'robot_state_publisher'}
+                     'robot_state_publisher', 'hardware', 'simulate_hardware'}
+
+
+def _executables(nodes: list) -> list[tuple[str, str]]:
+    return [(n.node_package, n.node_executable) for n in nodes]
+
+
+def _parameters(node, context=None) -> dict:
+    """The parameters a launched node gets: its files and dictionaries merged in order, as rcl applies them."""
+    import yaml
+    node._perform_substitutions(context or launch.LaunchContext())
+    merged = {}
+    for entry, is_file in node._Node__expanded_parameter_arguments:
+        if is_file:
+            for key, section in (yaml.safe_load(open(entry)) or {}).items():
+                if key.split('/')[-1] in (node.node_name.split('/')[-1], '**'):
+                    merged.update(section.get('ros__parameters', {}))
+        else:
+            merged.update(yaml.safe_load(open(entry)) if isinstance(entry, str) else entry)
+    return merged
 
 
 def test_default_bringup_is_simulator_and_controller() -> None:
-    nodes = _nodes({})
-    assert [(n.node_package, n.node_executable) for n in nodes] == [
-        ('omnibase_sim', 'simulator'), ('omnibase_control', 'controller'), ('omnibase_bag', 'recorder')]
-    assert nodes[2].condition is not None  # the recorder only with record:=true
+    assert _executables(_nodes({})) == [('omnibase_sim', 'simulator'), ('omnibase_control', 'controller')]
+    assert _executables(_nodes({'record': 'true'}))[2] == ('omnibase_bag', 'recorder')
 
 
 def test_namespace_reaches_every_node() -> None:
@@ -57,7 +79,88 @@ def test_namespace_reaches_every_node() -> None:
 
 def test_live_view_and_robot_state_publisher_are_chosen_by_arguments() -> None:
     nodes = _nodes({'live_view': 'true', 'robot_state_publisher': 'true', 'namespace': 'robot1'})
-    executables = [(n.node_package, n.node_executable) for n in nodes]
-    assert executables[3] == ('robot_state_publisher', 'robot_state_publisher')
-    assert executables[4] in (('foxglove_bridge', 'foxglove_bridge'), ('omnibase_bag', 'live_view'))
-    assert len(nodes) == 5
+    executables = _executables(nodes)
+    assert executables[2] == ('robot_state_publisher', 'robot_state_publisher')
+    assert executables[3] in (('foxglove_bridge', 'foxglove_bridge'), ('omnibase_bag', 'live_view'))
+    assert len(nodes) == 4
+    assert _parameters(nodes[0])['publish_wheel_tf'] is False  # robot_state_publisher does it
+
+
+def test_hardware_drives_a_real_base_without_simulator() -> None:
+    from omnibase_bringup.hardware import CONTROLLER_ON_HARDWARE, RECORDER_ON_HARDWARE
+    nodes = _nodes({'hardware': 'true'})
+    executables = _executables(nodes)
+    assert ('omnibase_sim', 'simulator') not in executables
+    assert executables[:2] == [('omnibase_control', 'controller'), ('omnibase_bag', 'recorder')]
+    assert executables[-1] in (('foxglove_bridge', 'foxglove_bridge'), ('omnibase_bag', 'live_view'))
+    controller, recorder = (_parameters(node) for node in nodes[:2])
+    assert CONTROLLER_ON_HARDWARE.items() <= controller.items()
+    assert controller['use_sim_time'] is False  # nobody publishes /clock on a real base
+    assert recorder['topics'] == RECORDER_ON_HARDWARE['topics']
+
+
+def test_simulated_hardware_puts_the_simulator_behind_the_same_interfaces() -> None:
+    import yaml
+    from omnibase_bringup.hardware import SIMULATOR_AS_HARDWARE, simulated_hardware_file
+    nodes = _nodes({'hardware': 'true', 'simulate_hardware': 'true', 'live_view': 'false'})
+    assert _executables(nodes)[:3] == [('omnibase_sim', 'simulator'), ('omnibase_control', 'controller'),
+                                       ('omnibase_bag', 'recorder')]
+    simulator, controller = _parameters(nodes[0]), _parameters(nodes[1])
+    sensors = yaml.safe_load(simulated_hardware_file().read_text())['/**/simulator']['ros__parameters']
+    assert {**sensors, **SIMULATOR_AS_HARDWARE}.items() <= simulator.items()
+    assert simulator['use_sim_time'] is False and controller['use_sim_time'] is True
+
+
+_LAUNCH = """
+import sys
+from launch import LaunchDescription, LaunchService
+from launch.actions import IncludeLaunchDescription
+from launch.launch_description_sources import PythonLaunchDescriptionSource
+service = LaunchService(argv=sys.argv[2:])
+service.include_launch_description(IncludeLaunchDescription(
+    PythonLaunchDescriptionSource(sys.argv[1]), launch_arguments=[arg.split(':=') for arg in sys.argv[2:]]))
+sys.exit(service.run())
+"""
+"""What ``ros2 launch <file> name:=value ...`` does, without ros2cli."""
+
+
+@pytest.mark.slow
+def test_hardware_launch_drives_the_simulated_base_behind_the_array_interfaces(test_node, tmp_path) -> None:
+    """hardware:=true simulate_hardware:=true, run: a Twist drives the base; the controller's odom (from
+    quantised, noisy, late joint states) follows the simulator's ground_truth/odom; the bag holds the
+    array torques and both odometries; Ctrl-C (SIGINT to the group) ends it."""
+    from geometry_msgs.msg import Twist
+    from nav_msgs.msg import Odometry
+
+    from omnibase_bag.reader import BagReader
+    odom, truth = Collector(), Collector()
+    test_node.create_subscription(Odometry, 'odom', odom, 100)
+    test_node.create_subscription(Odometry, 'ground_truth/odom', truth, 100)
+    cmd_vel = test_node.create_publisher(Twist, 'cmd_vel', 10)
+    bag = tmp_path / 'bag'
+    process = subprocess.Popen([sys.executable, '-c', _LAUNCH, str(LAUNCH_FILE), 'hardware:=true',
+                                'simulate_hardware:=true', 'live_view:=false', 'robot_state_publisher:=false',
+                                f'bag:={bag}'], start_new_session=True, stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True)
+    try:
+        assert spin_until(test_node, lambda: cmd_vel.get_subscription_count() >= 2 and len(truth) and len(odom),
+                          60.0), 'the launched nodes did not come up'
+        command = Twist()
+        command.linear.x = 0.2
+
+        def driven() -> bool:
+            cmd_vel.publish(command)
+            return odom.messages[-1].pose.pose.position.x > 0.3
+
+        assert spin_until(test_node, driven, 30.0)
+        truths = {(m.header.stamp.sec, m.header.stamp.nanosec): m.pose.pose.position for m in truth.messages}
+        pairs = [(m.pose.pose.position, truths[key]) for m in odom.messages
+                 if (key := (m.header.stamp.sec, m.header.stamp.nanosec)) in truths]
+        assert pairs, 'no odom stamp matches a ground-truth stamp'
+        assert max(abs(a.x - b.x) + abs(a.y - b.y) for a, b in pairs) < 0.01  # m: encoder counts, no drift
+    finally:
+        os.killpg(process.pid, signal.SIGINT)
+        output = process.communicate(timeout=30)[0]
+    assert process.returncode == 0, output[-3000:]
+    topics = set(BagReader(bag).topics)
+    assert {'/effort_controller/commands', '/ground_truth/odom', '/odom', '/joint_states'} <= topics

@@ -26,7 +26,7 @@ from omnibase_sim.simulation import Simulation  # noqa: E402
 CASES = [
     pytest.param(BaseParameters(), '', id='defaults'),
     pytest.param(BaseParameters(wheel_radius=0.05, base_radius=0.21, base_mass=20.0), 'robot1/', id='robot1'),
-    pytest.param(BaseParameters(first_wheel_angle=0.4, wheel_axis_signs=(-1, 1, -1)), 'other/', id='other-layout'),
+    pytest.param(BaseParameters(first_wheel_angle=0.4, wheel_axis_directions=(-1, 1, -1)), 'other/', id='other-layout'),
 ]
 Z = np.array([0.0, 0.0, 1.0])
 

@@ -53,7 +53,8 @@ def table(specs: tuple[ParameterSpec, ...]) -> str:
     """A markdown table of the parameters: name, type, default, range, run-time change, meaning."""
     rows = ['| parameter | type | default | range | at run time | meaning |', '|---|---|---|---|---|---|']
     for spec in specs:
-        kind = 'double[]' if spec.kind is list else {float: 'double', int: 'int', bool: 'bool', str: 'string'}[spec.kind]
+        kind = {float: 'double', int: 'int', bool: 'bool', str: 'string', list: 'double[]',
+                tuple: 'string[]'}[spec.kind]
         rows.append(f'| `{spec.name}` | {kind} | `{_default(spec.default)}` | {_range(spec)} | '
                     f'{"read-only" if spec.read_only else "yes"} | {spec.description.replace("|", "/")} |')
     return '\n'.join(rows)

@@ -2,8 +2,10 @@
 
 Figures: path in the plane, commanded against measured velocity, wheel torques, H with the
 supplied energy, V, rolling forces.  Metrics (``metrics.json``): velocity tracking RMS, energy
-balance residual, largest increase of V, message counts and gaps per topic, and the contract
-topics the bag lacks (their figures and metrics are skipped, and the command says so).
+balance residual, largest increase of V, message counts and gaps per topic, the contract
+topics the bag lacks (their figures and metrics are skipped, and the command says so), and where
+the bag also holds the simulator's ``ground_truth/odom`` beside a wheel odometry on ``odom``, the
+odometry's drift.
 ``--until S`` takes the samples stamped at or before S seconds only (a scenario's end, when the
 nodes ran on after it); the message counts and gaps stay those of the whole bag.
 A file that is not a readable ROS 2 bag ends the command with one line and exit status 1.
@@ -16,10 +18,11 @@ import json
 import sys
 from pathlib import Path
 
-from omnibase_ros.contract import CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, ENERGY_TOPIC, ODOM_TOPIC
+from omnibase_ros.contract import (CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, ENERGY_TOPIC, GROUND_TRUTH_ODOM_TOPIC,
+                                   ODOM_TOPIC)
 
 from .errors import BagError
-from .metrics import RunMetrics, energy_balance, lyapunov_increase, topic_timing, velocity_tracking
+from .metrics import RunMetrics, energy_balance, lyapunov_increase, odometry_drift, topic_timing, velocity_tracking
 from .reader import BagReader
 from .run_figures import write_figures
 from .series import RunSeries, read_series
@@ -29,12 +32,14 @@ __all__ = ['analyze', 'main', 'run_metrics']
 
 def run_metrics(run: RunSeries, log_times: dict[str, list[int]]) -> RunMetrics:
     """The metrics of one run, each None when its series are missing (no bag, no figures yet)."""
-    odom, cmd, energy, state = (run.get(name) for name in (ODOM_TOPIC, CMD_VEL_TOPIC, ENERGY_TOPIC,
-                                                            CONTROLLER_STATE_TOPIC))
-    return RunMetrics(velocity_tracking=velocity_tracking(odom, cmd) if odom and cmd else None,
+    odom, cmd, energy, state, truth = (run.get(name) for name in (ODOM_TOPIC, CMD_VEL_TOPIC, ENERGY_TOPIC,
+                                                                   CONTROLLER_STATE_TOPIC, GROUND_TRUTH_ODOM_TOPIC))
+    measured = truth or odom  # what the base did: the simulator's truth where a wheel odometry is beside it
+    return RunMetrics(velocity_tracking=velocity_tracking(measured, cmd) if measured and cmd else None,
                       energy_balance=energy_balance(energy) if energy else None,
                       lyapunov=lyapunov_increase(state, cmd) if state else None,
-                      topics=topic_timing(log_times), missing_topics=tuple(run.missing))
+                      topics=topic_timing(log_times), missing_topics=tuple(run.missing),
+                      odometry_drift=odometry_drift(odom, truth) if odom and truth else None)
 
 
 def analyze(bag_path: str | Path, output: str | Path, namespace: str | None = None,

@@ -28,7 +28,9 @@ windows**, the rows integrated from a window's first sample time to its last:
 
 with :math:`\dot q = R^T\eta` (1) from the odometry twist, :math:`\Delta x, \Delta y` from the
 odometry pose and :math:`\Delta\theta_r` from the wheel angles (the trapezoid rule on the wheel
-rates without them).  The planar rows are taken in the fixed frame on purpose: there m_b multiplies
+rates without them); for another wheel layout (Sec. II with ``first_wheel_angle``,
+``wheel_axis_directions``) the sums are :math:`(E^T\Delta\theta_r)_3` and :math:`(E^T\tau)_3`, and
+:math:`E^T E` is the same.  The planar rows are taken in the fixed frame on purpose: there m_b multiplies
 only a velocity change, and the one product integral, :math:`\int\dot\varphi\,\dot q` (trapezoid
 rule), is weighted by the small k; in the chassis frame m_b would multiply
 :math:`\int\omega\times v`, whose quadrature error at 100 Hz biased J_r by 0.1 %.  The torque
@@ -39,6 +41,13 @@ Gauss-Legendre.  The rows are scaled to wheel-torque impulses (N m s: the planar
 :math:`r/\sqrt{3/2}`, the yaw row by :math:`r/(\sqrt3 L)`), so that equal torque noise on the
 wheels weighs them equally, and the columns to unit norm before the solve; the condition number
 is that of the scaled problem.
+
+Encoders make the velocities coarse: a driver's rate is a difference of counts over one sample
+interval.  With ``smoothing`` each window's equation is averaged over the windows shifted by up to
+that long (both sides alike, so nothing is approximated): the velocities at a window's ends become
+means over the shifts, and a mean of count differences is one difference over the whole span.  With
+a 4096-count encoder, 0.01 rad/s of noise and 5 ms of delay, J_r came out 14 % off without and 0.4 %
+off with 0.1 s (the identify scenario, hardware-like).
 
 Only spinning while translating separates m_b from k (the Coriolis term :math:`k\dot\varphi\dot q`);
 only changes of the yaw rate give I_b.  :func:`identify` refuses a record that cannot identify a
@@ -207,58 +216,65 @@ def _rotation_integrals(t: Array, phi: Array, w: Array) -> tuple[Array, Array]:
     return h * cos_sum, h * sin_sum
 
 
-def regression(record: MotionRecord, wheel_radius: float, base_radius: float,
-               per_window: int) -> tuple[Array, Array]:
-    """The scaled momentum-balance equations (module docstring): regressor (3 w, 4) and right side (3 w,)."""
-    r, L = wheel_radius, base_radius
-    E = wheel_matrix(BaseParameters(wheel_radius=r, base_radius=L))
+def regression(record: MotionRecord, geometry: BaseParameters, per_window: int,
+               shifts: int = 1) -> tuple[Array, Array]:
+    """The scaled momentum-balance equations (module docstring): regressor (3 w, 4) and right side (3 w,).
+
+    With ``shifts`` K > 1 each equation is the mean of the balances over K windows shifted by one
+    sample each (both sides box-filtered alike, so the equations stay exact): a velocity at a window's
+    end becomes the mean of K consecutive ones, and velocities that are differences of encoder counts
+    telescope to one difference over K intervals, K times finer than a count over one interval.
+    """
+    r, L = geometry.wheel_radius, geometry.base_radius
+    E = wheel_matrix(geometry)  # E^T E = diag(3/(2 r^2), 3/(2 r^2), 3 L^2/r^2) for any layout of Sec. II
     t, (x, y, phi), (vx, vy, w) = record.t, record.pose.T, record.twist.T
     h = np.diff(t)
-    edges = np.arange(0, len(t), per_window)[: (len(t) - 1) // per_window + 1]
-
-    def window_sum(per_interval: Array) -> Array:
-        return np.diff(np.concatenate([[0.0], np.cumsum(per_interval)])[edges])
-
-    def window_integral(values: Array) -> Array:  # trapezoid rule per sample interval
-        return window_sum(0.5 * h * (values[1:] + values[:-1]))
-
-    def window_change(values: Array) -> Array:
-        return np.diff(values[edges], axis=0)
-
+    windows = (len(t) - shifts) // per_window
     xdot, ydot = np.cos(phi) * vx - np.sin(phi) * vy, np.sin(phi) * vx + np.cos(phi) * vy  # qdot = R^T eta (1)
     force = record.torque[1:] @ E  # rows (E^T tau)^T, chassis frame, held over (t_{k-1}, t_k]
     cos_int, sin_int = _rotation_integrals(t, phi, w)
-    impulse_x = window_sum(cos_int * force[:, 0] - sin_int * force[:, 1])  # int G tau (4), (7)
-    impulse_y = window_sum(sin_int * force[:, 0] + cos_int * force[:, 1])
-    impulse_w = window_sum(h * force[:, 2])
-    if record.wheel_angles is not None:
-        turned = window_change(record.wheel_angles.sum(axis=1))  # sum Delta theta_r
-    else:
-        turned = window_integral(record.wheel_rates.sum(axis=1))
-    dxdot, dydot, dw = window_change(xdot), window_change(ydot), window_change(w)
     k_unit, yaw_unit = 1.5 / r**2, 3.0 * L**2 / r**2  # k / J_r, (3 J_r L^2 / r^2) / J_r of (8)
-    zero = np.zeros_like(dw)
     planar_scale, yaw_scale = r / math.sqrt(1.5), r / (math.sqrt(3.0) * L)
-    rows_x = np.column_stack([dxdot, zero, k_unit * (dxdot + window_integral(w * ydot)),
-                              k_unit * window_change(x)]) * planar_scale
-    rows_y = np.column_stack([dydot, zero, k_unit * (dydot - window_integral(w * xdot)),
-                              k_unit * window_change(y)]) * planar_scale
-    rows_w = np.column_stack([zero, dw, yaw_unit * dw, (L / r) * turned]) * yaw_scale
+    sums = {name: np.concatenate([[0.0], np.cumsum(per_interval)]) for name, per_interval in (
+        ('impulse_x', cos_int * force[:, 0] - sin_int * force[:, 1]),  # int G tau (4), (7)
+        ('impulse_y', sin_int * force[:, 0] + cos_int * force[:, 1]),
+        ('impulse_w', h * force[:, 2]),
+        ('w_ydot', 0.5 * h * (w * ydot)[1:] + 0.5 * h * (w * ydot)[:-1]),  # trapezoid rule per sample interval
+        ('w_xdot', 0.5 * h * (w * xdot)[1:] + 0.5 * h * (w * xdot)[:-1]),
+        ('turned', 0.5 * h * ((record.wheel_rates[1:] + record.wheel_rates[:-1]) @ E[:, 2])))}
+    if record.wheel_angles is not None:
+        sums['turned'] = record.wheel_angles @ E[:, 2]  # (E^T Delta theta_r)_3 from the angles themselves
+    values = {'xdot': xdot, 'ydot': ydot, 'w': w, 'x': x, 'y': y, **sums}
+
+    def change(name: str) -> Array:  # over each window, box-filtered over the shifts
+        edges = np.arange(windows + 1) * per_window
+        return np.mean([np.diff(values[name][edges + shift]) for shift in range(shifts)], axis=0)
+
+    dxdot, dydot, dw = change('xdot'), change('ydot'), change('w')
+    zero = np.zeros_like(dw)
+    rows_x = np.column_stack([dxdot, zero, k_unit * (dxdot + change('w_ydot')), k_unit * change('x')]) * planar_scale
+    rows_y = np.column_stack([dydot, zero, k_unit * (dydot - change('w_xdot')), k_unit * change('y')]) * planar_scale
+    rows_w = np.column_stack([zero, dw, yaw_unit * dw, change('turned')]) * yaw_scale
     matrix = np.vstack([rows_x, rows_y, rows_w])
-    rhs = np.concatenate([impulse_x * planar_scale, impulse_y * planar_scale, impulse_w * yaw_scale])
+    rhs = np.concatenate([change('impulse_x') * planar_scale, change('impulse_y') * planar_scale,
+                          change('impulse_w') * yaw_scale])
     return matrix, rhs
 
 
-def identify(record: MotionRecord, wheel_radius: float, base_radius: float, window: float = 0.2) -> Estimate:
+def identify(record: MotionRecord, geometry: BaseParameters, window: float = 0.2,
+             smoothing: float = 0.0) -> Estimate:
     """Estimate m_b, I_b, J_r and b by linear least squares on the windowed momentum balance.
 
     Parameters
     ----------
     record : MotionRecord
-    wheel_radius, base_radius : float
-        r and L (m), known.
+    geometry : BaseParameters
+        r, L and the wheel layout (known); its inertias and friction are not used.
     window : float
         Window length (s), rounded to whole sample intervals.
+    smoothing : float
+        Box filter of the balances (s, rounded to whole samples, at most ``window``; 0 = none): see
+        :func:`regression`.
 
     Raises
     ------
@@ -266,7 +282,8 @@ def identify(record: MotionRecord, wheel_radius: float, base_radius: float, wind
         The record is too short, has gaps, no torque, or lacks a motion a parameter needs.
     """
     per_window = _check_samples(record, window)
-    matrix, rhs = regression(record, wheel_radius, base_radius, per_window)
+    shifts = min(per_window, max(1, round(smoothing / float(np.median(np.diff(record.t))))))
+    matrix, rhs = regression(record, geometry, per_window, shifts)
     norms = np.linalg.norm(matrix, axis=0)
     scaled = matrix / np.where(norms > 0.0, norms, 1.0)
     singular = np.linalg.svd(scaled, compute_uv=False)

@@ -26,10 +26,13 @@ from .reader import BagReader
 from .run_parameters import RUN_PARAMETERS_FILE, read_run_parameters
 from .series import RunSeries, read_series
 
-__all__ = ['DEFAULT_WINDOW', 'Fit', 'IdentificationResult', 'identify_bag', 'motion_record']
+__all__ = ['DEFAULT_SMOOTHING', 'DEFAULT_WINDOW', 'Fit', 'IdentificationResult', 'identify_bag', 'motion_record']
 
 DEFAULT_WINDOW = 0.2
 """s: momentum-balance window."""
+DEFAULT_SMOOTHING = 0.1
+"""s: box filter of the balances (:func:`omnibase_bag.identify.regression`): velocities from encoder
+counts of a 4096-count wheel at 200 Hz are 0.31 rad/s coarse; over 0.1 s, 20 times finer."""
 DEFAULT_SUBSTEPS = 10
 """Integrator steps per sample interval in the re-simulation when the bag does not give the simulator's rates."""
 ABSURD = 1e6
@@ -82,20 +85,20 @@ def _interpolate(t: np.ndarray, t_samples: np.ndarray, values: np.ndarray) -> np
     return np.column_stack([np.interp(t, t_samples, column) for column in values.T])
 
 
-def motion_record(run: RunSeries, wheel_radius: float, base_radius: float) -> tuple[MotionRecord, str]:
+def motion_record(run: RunSeries, geometry: BaseParameters) -> tuple[MotionRecord, str]:
     """The samples of ``run`` at the joint_states stamps inside the odometry's span, and where the torques came from.
 
     The torque over (t_{k-1}, t_k] is the effort stamped t_k, or else the newest wheel_torque_cmd
     stamped at or before t_{k-1}.  When the odometry has other stamps than the joint states (another
     node's clock or rate), the twist comes from the wheel rates, eta = E^-1 Omega_r (2), the yaw
-    from the wheel angles, phi = phi_0 + r/(3L) sum(theta_r - theta_r0) (third row of E^-1), and
+    from the wheel angles, phi = phi_0 + (E^-1 (theta_r - theta_r0))_3 (r/(3L) times their sum in the
+    paper's layout), and
     x, y by linear interpolation of the odometry.
     """
     odom, joints, commands = run.get(ODOM_TOPIC), run.get(JOINT_STATES_TOPIC), run.get(WHEEL_TORQUE_CMD_TOPIC)
     if odom is None or joints is None:
         raise IdentificationError('the bag needs odom and joint_states (found: '
                                   f"{', '.join(sorted(run.series)) or 'none'})")
-    geometry = BaseParameters(wheel_radius=wheel_radius, base_radius=base_radius)
     inside = (joints.stamp_ns >= odom.stamp_ns.min()) & (joints.stamp_ns <= odom.stamp_ns.max())
     stamps = joints.stamp_ns[inside]
     t = (stamps - stamps[0]) * 1e-9 if len(stamps) else np.zeros(0)
@@ -113,7 +116,7 @@ def motion_record(run: RunSeries, wheel_radius: float, base_radius: float) -> tu
         if rates is not None:
             twist = wheel_rates_to_chassis(geometry, rates)  # (2), one row per sample
         if angles is not None:
-            pose[:, 2] = pose[0, 2] + wheel_radius / (3.0 * base_radius) * (angles - angles[0]).sum(axis=1)
+            pose[:, 2] = pose[0, 2] + wheel_rates_to_chassis(geometry, angles - angles[0])[:, 2]  # (2)
     if rates is None:
         rates = chassis_to_wheel_rates(geometry, twist)  # Omega_r = E eta (1)
     if 'effort' in joints.values:
@@ -150,7 +153,7 @@ def _fit(record: MotionRecord, params: BaseParameters, substeps: int) -> Fit:
 
 
 def identify_bag(path: str | Path, *, wheel_radius: float | None = None, base_radius: float | None = None,
-                 window: float = DEFAULT_WINDOW, namespace: str | None = None,
+                 window: float = DEFAULT_WINDOW, smoothing: float = DEFAULT_SMOOTHING, namespace: str | None = None,
                  simulated: BaseParameters | None = None) -> IdentificationResult:
     """Identify the base recorded in the bag at ``path`` (see the module docstring).
 
@@ -171,7 +174,8 @@ def identify_bag(path: str | Path, *, wheel_radius: float | None = None, base_ra
     if r is None or L is None:
         raise BagError(f'{path}: no {RUN_PARAMETERS_FILE} with the geometry; give --wheel-radius and --base-radius')
     try:
-        geometry = BaseParameters(wheel_radius=r, base_radius=L)
+        layout = {name: recorded[name] for name in ('first_wheel_angle', 'wheel_axis_directions') if name in recorded}
+        geometry = BaseParameters(wheel_radius=r, base_radius=L, **layout)
     except ParameterError as error:
         raise BagError(f'geometry: {error}') from None
     if max(geometry.wheel_radius, geometry.base_radius) > MAX_GEOMETRY:
@@ -179,8 +183,10 @@ def identify_bag(path: str | Path, *, wheel_radius: float | None = None, base_ra
                        f'<= {MAX_GEOMETRY:g} m')
     if not (isinstance(window, (int, float)) and math.isfinite(window) and 0.0 < window <= 60.0):
         raise BagError(f'window {window!r} must be a number of seconds in (0, 60]')
-    record, source = motion_record(read_series(bag, namespace), geometry.wheel_radius, geometry.base_radius)
-    estimate = identify(record, geometry.wheel_radius, geometry.base_radius, window)
+    if not (isinstance(smoothing, (int, float)) and math.isfinite(smoothing) and 0.0 <= smoothing <= window):
+        raise BagError(f'smoothing {smoothing!r} must be a number of seconds in [0, window = {window!r}]')
+    record, source = motion_record(read_series(bag, namespace), geometry)
+    estimate = identify(record, geometry, window, smoothing)
     m_b, i_b, j_r, b = estimate.values.tolist()
     identified = fit = None
     if min(m_b, i_b, j_r) > 0.0:

@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 from .errors import BagError
-from .identify_bag import DEFAULT_WINDOW, identify_bag
+from .identify_bag import DEFAULT_SMOOTHING, DEFAULT_WINDOW, identify_bag
 from .identify_report import format_table, parameter_file_text, result_json
 
 __all__ = ['main']
@@ -32,13 +32,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--base-radius', type=float, help='L (m); default: from run_parameters.yaml')
     parser.add_argument('--window', type=float, default=DEFAULT_WINDOW,
                         help=f'momentum-balance window (s, default {DEFAULT_WINDOW})')
+    parser.add_argument('--smoothing', type=float, default=DEFAULT_SMOOTHING,
+                        help=f'box filter of the balances (s, 0 to window, default {DEFAULT_SMOOTHING}): '
+                             'velocities from encoder counts')
     parser.add_argument('--namespace', help='namespace of the robot when the bag has several')
     parser.add_argument('--json', action='store_true', help='print the result as JSON')
     parser.add_argument('--params-file', metavar='OUT.yaml', help='write a simulator parameter file')
     args = parser.parse_args(argv)
     try:
         result = identify_bag(args.bag, wheel_radius=args.wheel_radius, base_radius=args.base_radius,
-                              window=args.window, namespace=args.namespace)
+                              window=args.window, smoothing=args.smoothing, namespace=args.namespace)
         if args.params_file:
             Path(args.params_file).write_text(parameter_file_text(result))
     except BagError as error:

@@ -83,6 +83,8 @@ def parameter_file_text(result: IdentificationResult) -> str:
     if result.identified is None:
         raise IdentificationError('no parameter file: an inertia came out <= 0 (the motion does not determine it)')
     values = {name: getattr(result.identified, name) for name in ('wheel_radius', 'base_radius', *PARAMETER_NAMES)}
+    values['first_wheel_angle'] = result.identified.first_wheel_angle
+    values['wheel_axis_directions'] = [float(d) for d in result.identified.wheel_axis_directions]
     header = [f'# Identified by omnibase_bag identify from {result.bag}',
               '#   ros2 run omnibase_sim simulator --ros-args --params-file THIS_FILE']
     if result.estimate.values[3] < 0.0:

@@ -30,7 +30,8 @@ from omnibase_model import world_to_chassis
 
 from .series import Series
 
-__all__ = ['EnergyBalance', 'LyapunovIncrease', 'RunMetrics', 'TopicTiming', 'VelocityTracking', 'commanded_twist',
+__all__ = ['EnergyBalance', 'LyapunovIncrease', 'OdometryDrift', 'RunMetrics', 'TopicTiming', 'VelocityTracking',
+           'commanded_twist', 'odometry_drift',
            'energy_balance', 'energy_residual', 'held_values', 'lyapunov_increase', 'net_supplied_energy',
            'topic_timing', 'velocity_tracking']
 
@@ -84,6 +85,20 @@ class LyapunovIncrease:
 
 
 @dataclass(frozen=True)
+class OdometryDrift:
+    """The published odometry (the controller's, from the wheels) against the simulator's exact one, at
+    the stamps both have."""
+
+    samples: int
+    max_position_error: float
+    """Largest |(x, y) - (x, y)_true| (m)."""
+    final_position_error: float
+    max_yaw_error: float
+    """Largest |yaw - yaw_true| (rad, wrapped to [-pi, pi])."""
+    final_yaw_error: float
+
+
+@dataclass(frozen=True)
 class TopicTiming:
     """Message count, median period and largest gap (s) between log times (None for < 2)."""
 
@@ -105,6 +120,8 @@ class RunMetrics:
     """The bag they come from."""
     figures: Mapping[str, str] = dataclasses.field(default_factory=dict)
     """Figure name -> its PNG file, or what it misses."""
+    odometry_drift: OdometryDrift | None = None
+    """With the simulator's ground truth beside a wheel odometry, the drift of the odometry."""
 
     def to_json(self) -> dict[str, Any]:
         """The JSON document of ``metrics.json``; NaN and infinities become null."""
@@ -120,7 +137,8 @@ class RunMetrics:
                    lyapunov=named(LyapunovIncrease, document['lyapunov']),
                    topics={topic: TopicTiming(**timing) for topic, timing in document['topics'].items()},
                    missing_topics=tuple(document['missing_topics']), bag=document['bag'],
-                   figures=dict(document['figures']))
+                   figures=dict(document['figures']),
+                   odometry_drift=named(OdometryDrift, document.get('odometry_drift')))
 
     @classmethod
     def read(cls, path: str | Path) -> RunMetrics:
@@ -216,6 +234,19 @@ def lyapunov_increase(controller_state: Series, cmd_vel: Series | None = None) -
         at_rest_largest = float(max(0.0, np.max(steps[both]))) if both.any() else None
     return LyapunovIncrease(max_increase=largest, at_time=at_time, increases=int(np.sum(rising)),
                             max_increase_zero_command=at_rest_largest)
+
+
+def odometry_drift(odom: Series, truth: Series) -> OdometryDrift | None:
+    """The drift of ``odom`` from ``truth`` at the stamps both have (None when they share none)."""
+    common, mine, theirs = np.intersect1d(odom.stamp_ns, truth.stamp_ns, return_indices=True)
+    if not len(common):
+        return None
+    position = np.hypot(*(odom['position'][mine] - truth['position'][theirs]).T)
+    difference = odom['yaw'][mine] - truth['yaw'][theirs]
+    yaw = np.abs(np.arctan2(np.sin(difference), np.cos(difference)))
+    return OdometryDrift(samples=len(common), max_position_error=float(np.max(position)),
+                         final_position_error=float(position[-1]), max_yaw_error=float(np.max(yaw)),
+                         final_yaw_error=float(yaw[-1]))
 
 
 def topic_timing(log_times: Mapping[str, Sequence[int]]) -> dict[str, TopicTiming]:

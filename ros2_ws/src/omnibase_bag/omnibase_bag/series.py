@@ -15,14 +15,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from omnibase_ros.contract import (CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, ENERGY_TOPIC, FIXED_FRAME,
-                                   JOINT_STATES_TOPIC, ODOM_TOPIC, ROLLING_FORCES_TOPIC, WHEEL_TORQUE_CMD_TOPIC)
+                                   GROUND_TRUTH_ODOM_TOPIC, JOINT_STATES_TOPIC, ODOM_TOPIC, ROLLING_FORCES_TOPIC,
+                                   WHEEL_TORQUE_CMD_TOPIC)
 from omnibase_ros.conversions import quaternion_to_yaw, time_to_ns
 
 from .errors import BagError
 from .message_types import decode
 from .reader import BagReader, TopicSummary
 
-__all__ = ['CONTRACT_TOPICS', 'RunSeries', 'Series', 'find_topics', 'read_series']
+__all__ = ['CONTRACT_TOPICS', 'OPTIONAL_TOPICS', 'RunSeries', 'Series', 'find_topics', 'read_series']
 
 Array = NDArray[np.float64]
 
@@ -36,6 +37,10 @@ CONTRACT_TOPICS: Mapping[str, tuple[str, ...]] = {
     ROLLING_FORCES_TOPIC: ('omnibase_msgs/msg/RollingForces',),
 }
 """Contract name -> accepted types, of the topics the analysis uses."""
+
+OPTIONAL_TOPICS: Mapping[str, tuple[str, ...]] = {GROUND_TRUTH_ODOM_TOPIC: ('nav_msgs/msg/Odometry',)}
+"""Topics read when the bag has them, never reported missing: the simulator's exact odometry beside
+the controller's wheel odometry."""
 
 
 @dataclass(frozen=True)
@@ -79,21 +84,27 @@ class RunSeries:
         without samples counts as missing)."""
         kept = {name: series.until(stamp_ns) for name, series in self.series.items()}
         series = {name: part for name, part in kept.items() if len(part)}
-        return RunSeries(series, tuple(name for name in CONTRACT_TOPICS if name not in series))
+        return RunSeries(series, _missing(series))
 
 
 def find_topics(topics: Mapping[str, TopicSummary], namespace: str | None = None) -> dict[str, str]:
-    """Contract name -> bag topic, for the contract topics present in the bag."""
-    found: dict[str, str] = {}
-    for name, types in CONTRACT_TOPICS.items():
-        matches = [topic.name for topic in topics.values()
-                   if topic.name.rsplit('/', 1)[-1] == name and topic.type in types
-                   and (namespace is None or topic.name == f"/{namespace.strip('/')}/{name}".replace('//', '/'))]
+    """Contract name -> bag topic, for the contract (and optional) topics present in the bag.
+
+    A topic goes to the longest name it ends with (``/robot1/ground_truth/odom`` is the ground truth, not
+    the odometry), in ``namespace`` when given.
+    """
+    known = {**CONTRACT_TOPICS, **OPTIONAL_TOPICS}
+    candidates: dict[str, list[str]] = {}
+    for topic in topics.values():
+        names = [name for name, types in known.items() if topic.type in types
+                 and ('/' + topic.name.lstrip('/')).endswith('/' + name)
+                 and (namespace is None or topic.name == f"/{namespace.strip('/')}/{name}".replace('//', '/'))]
+        if names:
+            candidates.setdefault(max(names, key=len), []).append(topic.name)
+    for name, matches in candidates.items():
         if len(matches) > 1:
             raise BagError(f"several '{name}' topics ({', '.join(sorted(matches))}); choose a namespace")
-        if matches:
-            found[name] = matches[0]
-    return found
+    return {name: matches[0] for name, matches in candidates.items()}
 
 
 def read_series(bag: BagReader, namespace: str | None = None) -> RunSeries:
@@ -104,8 +115,17 @@ def read_series(bag: BagReader, namespace: str | None = None) -> RunSeries:
     for message in bag.messages(by_topic):
         samples[by_topic[message.topic]].append((message.log_time, decode(message)))
     series = {name: _EXTRACT[name](topics[name], rows) for name, rows in samples.items() if rows}
-    missing = tuple(name for name in CONTRACT_TOPICS if name not in series)
-    return RunSeries(series, missing)
+    state = series.get(CONTROLLER_STATE_TOPIC)
+    if WHEEL_TORQUE_CMD_TOPIC not in series and state is not None:
+        # A controller sending Float64MultiArray (torque_output) records no stamped torque command; its
+        # controller_state carries the same torques, stamped.
+        series[WHEEL_TORQUE_CMD_TOPIC] = Series(state.topic, state.t, state.log_t, state.stamp_ns,
+                                                {'torque': state['torque']})
+    return RunSeries(series, _missing(series))
+
+
+def _missing(series: Mapping[str, Series]) -> tuple[str, ...]:
+    return tuple(name for name in CONTRACT_TOPICS if name not in series)
 
 
 def _series(topic: str, rows: list, values: dict[str, Array], stamped: bool = True) -> Series:
@@ -182,6 +202,7 @@ def _rolling_forces(topic: str, rows: list) -> Series:
 
 _EXTRACT = {
     ODOM_TOPIC: _odom,
+    GROUND_TRUTH_ODOM_TOPIC: _odom,
     CMD_VEL_TOPIC: _cmd_vel,
     WHEEL_TORQUE_CMD_TOPIC: _torque,
     JOINT_STATES_TOPIC: _joint_states,

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from omnibase_model import BaseParameters
-from omnibase_model.kinematics import input_matrix, world_to_chassis
+from omnibase_model.kinematics import input_matrix, wheel_matrix, world_to_chassis
 from omnibase_model.newton import newton_dynamics
 
 from omnibase_bag.identify import PARAMETER_NAMES, IdentificationError, MotionRecord, identify, resimulate
@@ -54,7 +54,7 @@ def rich_record() -> MotionRecord:
 
 
 def test_continuous_model_is_identified(rich_record: MotionRecord) -> None:
-    estimate = identify(rich_record, PARAMS.wheel_radius, PARAMS.base_radius)
+    estimate = identify(rich_record, PARAMS)
     truth = np.array([getattr(PARAMS, name) for name in PARAMETER_NAMES])
     np.testing.assert_allclose(estimate.values, truth, rtol=1e-4)
     assert estimate.windows == 20 and estimate.condition_number < 50.0
@@ -69,7 +69,7 @@ def test_resimulation_follows_the_continuous_model(rich_record: MotionRecord) ->
 def test_wheel_rates_stand_in_for_missing_wheel_angles(rich_record: MotionRecord) -> None:
     without_angles = MotionRecord(rich_record.t, rich_record.pose, rich_record.twist, rich_record.wheel_rates,
                                   None, rich_record.torque)
-    estimate = identify(without_angles, PARAMS.wheel_radius, PARAMS.base_radius)
+    estimate = identify(without_angles, PARAMS)
     np.testing.assert_allclose(estimate.values[:3], [PARAMS.base_mass, PARAMS.base_inertia, PARAMS.wheel_inertia],
                                rtol=1e-3)
 
@@ -78,4 +78,35 @@ def test_translation_without_spin_is_refused() -> None:
     """Torques summing to zero never turn the base: m_b and k cannot be told apart."""
     record = _record(PARAMS, lambda t: 0.3 * np.sin(2 * np.pi * 0.8 * t) * np.array([1.0, -2.0, 1.0]), 2.5)
     with pytest.raises(IdentificationError, match=r'^no spin: .*spin while translating$'):
-        identify(record, PARAMS.wheel_radius, PARAMS.base_radius)
+        identify(record, PARAMS)
+
+
+def test_another_wheel_layout_is_identified_with_its_own_e() -> None:
+    """Wheel 1 at 40 degrees, wheels 1 and 3 mounted reversed: the same parameters come out, and the
+    paper's layout in their place gets them wrong."""
+    layout = BaseParameters(base_mass=9.0, base_inertia=0.15, wheel_inertia=5e-4, wheel_friction=1.5e-3,
+                            first_wheel_angle=np.radians(40.0), wheel_axis_directions=(-1, 1, -1))
+    record = _record(layout, _rich)
+    truth = np.array([getattr(layout, name) for name in PARAMETER_NAMES])
+    np.testing.assert_allclose(identify(record, layout).values, truth, rtol=1e-4)
+    assert not np.allclose(identify(record, PARAMS).values, truth, rtol=0.1)
+
+
+def _encoder(record: MotionRecord, counts: int) -> MotionRecord:
+    """The error of ``counts`` per revolution alone: floored angles, and rates off by the difference of
+    the angles' errors over each interval (a driver's count difference, without its half-sample lag)."""
+    step = 2.0 * np.pi / counts
+    angles = np.floor(record.wheel_angles / step) * step
+    rates = record.wheel_rates + np.vstack([np.zeros((1, 3)), np.diff(angles - record.wheel_angles, axis=0) * RATE])
+    twist = np.linalg.solve(wheel_matrix(PARAMS), rates.T).T  # eta = E^-1 Omega_r (2)
+    return MotionRecord(record.t, record.pose, twist, rates, angles, record.torque)
+
+
+def test_smoothing_takes_the_encoder_quantisation_out_of_the_estimates(rich_record: MotionRecord) -> None:
+    """256 counts per revolution at 100 Hz make rates 2.5 rad/s coarse: some parameter is off by more
+    than 5 % without smoothing, every one within 2.5 % with 0.1 s (window 0.2 s)."""
+    coarse = _encoder(rich_record, 256)
+    truth = np.array([getattr(PARAMS, name) for name in PARAMETER_NAMES])
+    raw = identify(coarse, PARAMS, window=0.2).values / truth - 1.0
+    smoothed = identify(coarse, PARAMS, window=0.2, smoothing=0.1).values / truth - 1.0
+    assert np.max(np.abs(raw)) > 0.05 and np.max(np.abs(smoothed)) < 0.025

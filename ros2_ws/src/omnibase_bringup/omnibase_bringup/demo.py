@@ -6,7 +6,11 @@ process (``suite``), with ``--processes`` one process each; waits for the scenar
 every node cleanly, analyses the bag up to the scenario's end (separate processes run on
 until they are stopped), and prints a short summary with the run's speed (sim seconds
 over wall seconds of the scenario).  With ``--real-time`` the nodes run free instead, the
-simulator paced at real time, as with a teleop.  Everything lands in one run folder: the bag, the
+simulator paced at real time, as with a teleop.  With ``--wheel-odometry`` the controller
+steers by its own odometry from the wheels and the simulator's exact one goes to
+``ground_truth/odom``; ``--hardware-like`` runs free, wired as on a real base
+(:mod:`omnibase_bringup.hardware`: array torques, encoders, noise, delay); both print the odometry's
+drift against the ground truth.  Everything lands in one run folder: the bag, the
 figures, ``metrics.json``, the nodes' parameter file and their logs.  The nodes run on a ROS domain
 of their own (101-200) unless ``ROS_DOMAIN_ID`` is set.  Bad arguments (an unknown
 scenario, an unreadable scenario file, an output folder that exists or cannot be made) end at
@@ -37,7 +41,9 @@ from omnibase_ros.processes import NodeProcess
 from omnibase_sim.simulator_parameters import SIMULATOR_PARAMETERS
 
 from .cli import OneLineParser
-from .orchestration import (CONTROLLER, EXECUTOR_NAMES, PLAYER, SIMULATOR, ClosedLoopRun, checked_scenario,
+from .hardware import (CONTROLLER_ON_HARDWARE, CONTROLLER_WITH_WHEEL_ODOMETRY, RECORDER_ON_HARDWARE,
+                       SIMULATOR_TRUTH_ASIDE, simulated_hardware)
+from .orchestration import (CONTROLLER, EXECUTOR_NAMES, PLAYER, RECORDER, SIMULATOR, ClosedLoopRun, checked_scenario,
                             new_folder, node_parameters, private_domain)
 
 CONTROL_RATE = 200  # Hz: the controller's rate, and the simulator's publish rate in lockstep
@@ -56,6 +62,7 @@ class DemoRun:
     one_process: bool
     wall_seconds: float  # from the simulator's resume to the end of the scenario
     metrics: RunMetrics  # analyze's metrics.json
+    wiring: str = ''  # '', 'wheel odometry' or 'hardware-like'
 
 
 def _positive_seconds(text: str) -> float:
@@ -69,7 +76,7 @@ def _positive_seconds(text: str) -> float:
     return seconds
 
 
-def parse_arguments(argv: list[str]) -> argparse.Namespace:
+def parser() -> OneLineParser:
     """The demo's command line."""
     parser = OneLineParser(prog='omnibase demo', description=__doc__.splitlines()[0])
     parser.add_argument('--scenario', default='strafe_spin',
@@ -78,12 +85,24 @@ def parse_arguments(argv: list[str]) -> argparse.Namespace:
                         help='run folder, new (default: runs/<date>-<scenario> in the working directory)')
     parser.add_argument('--real-time', action='store_true',
                         help='run the nodes free, the simulator paced at real time, instead of in lockstep')
+    parser.add_argument('--wheel-odometry', action='store_true',
+                        help='the controller publishes odom from the wheels; the exact one goes to ground_truth/odom')
+    parser.add_argument('--hardware-like', action='store_true',
+                        help='free running, wired as on a real base: wheel odometry, array torques, the sensors of '
+                             'omnibase_bringup\'s config/simulated_hardware.yaml')
     parser.add_argument('--processes', action='store_true',
                         help='run each node in its own process instead of all in one (suite)')
     parser.add_argument('--executor', choices=EXECUTOR_NAMES, default=EXECUTOR_NAMES[0],
                         help='executor of the one-process suite (default: single)')
     parser.add_argument('--timeout', type=_positive_seconds, default=300.0, help='wall seconds before giving up')
-    return parser.parse_args(argv)
+    return parser
+
+
+def parse_arguments(argv: list[str]) -> argparse.Namespace:
+    """The demo's options from ``argv``."""
+    args = parser().parse_args(argv)
+    args.real_time |= args.hardware_like  # delay and lost states need a free-running loop
+    return args
 
 
 @contextmanager
@@ -106,7 +125,17 @@ def drive(args: argparse.Namespace, scenario_file: Path, folder: Path) -> tuple[
     # simulator without clock_period_steps ignores it and publishes every step's).
     sim_time = {'use_sim_time': args.real_time}
     extra = {CONTROLLER: {**sim_time, 'control_rate': float(CONTROL_RATE)}, PLAYER: sim_time,
-             SIMULATOR: {} if args.real_time else {'clock_period_steps': PHYSICS_RATE // CONTROL_RATE}}
+             SIMULATOR: {} if args.real_time else {'clock_period_steps': PHYSICS_RATE // CONTROL_RATE},
+             RECORDER: {}}
+    if args.hardware_like:
+        wiring = {CONTROLLER: CONTROLLER_ON_HARDWARE, SIMULATOR: simulated_hardware(), RECORDER: RECORDER_ON_HARDWARE}
+    elif args.wheel_odometry:
+        wiring = {CONTROLLER: CONTROLLER_WITH_WHEEL_ODOMETRY, SIMULATOR: SIMULATOR_TRUTH_ASIDE,
+                  RECORDER: RECORDER_ON_HARDWARE}
+    else:
+        wiring = {}
+    for name, values in wiring.items():
+        extra[name].update(values)
     parameters = node_parameters(scenario_file, folder / 'bag', CONTROL_RATE, lockstep=not args.real_time,
                                  real_time_factor=1.0 if args.real_time else 0.0, extra=extra)
     with orchestrator() as node, ClosedLoopRun(parameters, folder / 'parameters.yaml', folder / 'logs',
@@ -157,6 +186,16 @@ def energy_report(run: DemoRun) -> list[str]:
              f'({lyapunov.increases} rises, where the command changes)')]
 
 
+def odometry_report(run: DemoRun) -> list[str]:
+    """The wheel odometry against the simulator's ground truth, where the bag has both."""
+    drift = run.metrics.odometry_drift
+    if drift is None:
+        return []
+    return [f'  odometry drift against ground_truth/odom: final {drift.final_position_error:.3e} m, '
+            f'{drift.final_yaw_error:.3e} rad; largest {drift.max_position_error:.3e} m, {drift.max_yaw_error:.3e} rad '
+            f'({drift.samples} stamps)']
+
+
 def identification_report(run: DemoRun) -> list[str]:
     """The identify scenario: m_b, I_b, J_r and b identified from the bag against the simulated ones."""
     if run.scenario.name != IDENTIFY_SCENARIO:
@@ -176,7 +215,7 @@ def files_report(run: DemoRun) -> list[str]:
             f'  node logs and parameters.yaml: {run.folder / "logs"}, {run.folder / "parameters.yaml"}']
 
 
-REPORTS: list[Callable[[DemoRun], list[str]]] = [speed_report, tracking_report, energy_report,
+REPORTS: list[Callable[[DemoRun], list[str]]] = [speed_report, tracking_report, odometry_report, energy_report,
                                                   identification_report, files_report]
 """The sections of the summary, in order; a further report (an identification summary, say) is one
 more function of a :class:`DemoRun` inserted here."""
@@ -184,8 +223,8 @@ more function of a :class:`DemoRun` inserted here."""
 
 def summary(run: DemoRun) -> str:
     """The summary the demo prints: a title line, then each of :data:`REPORTS`."""
-    lines = [f'omnibase demo: scenario {run.scenario.name}, {"lockstep" if run.lockstep else "free running"}, '
-             f'ROS domain {os.environ["ROS_DOMAIN_ID"]}']
+    how = ', '.join(filter(None, ('lockstep' if run.lockstep else 'free running', run.wiring)))
+    lines = [f'omnibase demo: scenario {run.scenario.name}, {how}, ROS domain {os.environ["ROS_DOMAIN_ID"]}']
     for report in REPORTS:
         lines += report(run)
     return '\n'.join(lines)
@@ -204,7 +243,8 @@ def main(argv: list[str] | None = None) -> int:
                             'output folder')
         os.environ['ROS_LOG_DIR'] = str(folder / 'logs')
         wall, ended = drive(args, scenario_file, folder)
-        run = DemoRun(scenario, folder, not args.real_time, not args.processes, wall, analyse(folder, ended))
+        wiring = 'hardware-like' if args.hardware_like else 'wheel odometry' if args.wheel_odometry else ''
+        run = DemoRun(scenario, folder, not args.real_time, not args.processes, wall, analyse(folder, ended), wiring)
     except (ScenarioError, OSError, RuntimeError, TimeoutError) as error:
         print(f'omnibase demo: {error}', file=sys.stderr)
         return 1

@@ -10,6 +10,7 @@ ends when the scenario player is done.
 from __future__ import annotations
 
 import os
+import re
 import time
 from collections.abc import Iterable, Mapping
 from contextlib import ExitStack
@@ -24,8 +25,9 @@ from std_srvs.srv import Trigger
 from omnibase_control.controller_node import ODOM_MATCHED, OUTPUTS_MATCHED
 from omnibase_control.scenario import Scenario, load_scenario, resolve_scenario
 from omnibase_control.scenario_player import CLOCK_FOUND, SCENARIO_DONE
+from omnibase_bag.recorder_node import DEFAULT_TOPICS
 from omnibase_ros.contract import (CLOCK_TOPIC, CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, ENERGY_TOPIC,
-                                   JOINT_STATES_TOPIC, ODOM_TOPIC, ROLLING_FORCES_TOPIC, WHEEL_TORQUE_CMD_TOPIC)
+                                   JOINT_STATES_TOPIC, ODOM_TOPIC, ROLLING_FORCES_TOPIC, torque_topic)
 from omnibase_ros.processes import NodeProcess
 from omnibase_ros.spinning import call_until_answered, spin_until
 from omnibase_sim.simulator_node import peers_matched
@@ -36,11 +38,40 @@ EXECUTABLES = {SIMULATOR: ('omnibase_sim', 'simulator'), CONTROLLER: ('omnibase_
 """Each node's package and executable; the order is that of the last actions at the end of a run:
 the simulator first, so that the recorder sees the last messages, the recorder last."""
 
-SUBSCRIBERS = {'/' + topic.lstrip('/'): nodes for topic, nodes in (
-    (CLOCK_TOPIC, (PLAYER, RECORDER)), (JOINT_STATES_TOPIC, (CONTROLLER, RECORDER)), (ODOM_TOPIC, (CONTROLLER, RECORDER)),
-    (ENERGY_TOPIC, (RECORDER,)), (ROLLING_FORCES_TOPIC, (RECORDER,)), (CMD_VEL_TOPIC, (CONTROLLER, RECORDER)),
-    (WHEEL_TORQUE_CMD_TOPIC, (SIMULATOR, RECORDER)), (CONTROLLER_STATE_TOPIC, (RECORDER,)))}
-"""Who must be subscribed to what before the simulator resumes: the bag then starts at t = 0."""
+def subscribers(parameters: Mapping[str, Mapping[str, Any]]) -> dict[str, tuple[str, ...]]:
+    """Who must be subscribed to what (fully qualified topic -> node names) before the simulator
+    resumes, for the nodes of ``parameters``: the bag then starts at t = 0.
+
+    The topics follow the parameters: the simulator's ``odom_topic``, the torque topic of the
+    controller's ``torque_output``, the controller's ``publish_odom`` (then it reads no odom and
+    publishes its own); the recorder counts only for the topics it records.
+    """
+    recorded = set(re.split(r'[\s,]+', parameters.get(RECORDER, {}).get('topics', DEFAULT_TOPICS)))
+    wheel_odometry = parameters.get(CONTROLLER, {}).get('publish_odom', False)
+    table = [(CLOCK_TOPIC, (PLAYER, RECORDER)), (JOINT_STATES_TOPIC, (CONTROLLER, RECORDER)),
+             (truth_topic(parameters), (RECORDER,) if wheel_odometry else (CONTROLLER, RECORDER)),
+             (ENERGY_TOPIC, (RECORDER,)), (ROLLING_FORCES_TOPIC, (RECORDER,)), (CMD_VEL_TOPIC, (CONTROLLER, RECORDER)),
+             (torques_topic(parameters), (SIMULATOR, RECORDER)), (CONTROLLER_STATE_TOPIC, (RECORDER,))]
+    if wheel_odometry:
+        table.append((ODOM_TOPIC, (RECORDER,)))
+    return {_absolute(topic): tuple(name for name in nodes if name != RECORDER or topic in recorded)
+            for topic, nodes in table}
+
+
+def truth_topic(parameters: Mapping[str, Mapping[str, Any]]) -> str:
+    """The topic of the simulator's exact odometry."""
+    return parameters.get(SIMULATOR, {}).get('odom_topic', ODOM_TOPIC)
+
+
+def torques_topic(parameters: Mapping[str, Mapping[str, Any]]) -> str:
+    """The topic the controller sends the wheel torques on."""
+    controller = parameters.get(CONTROLLER, {})
+    return torque_topic(controller.get('torque_output', 'wheel_torque_cmd'), controller.get('torque_topic', ''))
+
+
+def _absolute(topic: str) -> str:
+    return '/' + topic.lstrip('/')
+
 
 EXECUTOR_NAMES = ('static', 'single', 'multi')
 """The executors of the one-process suite: the StaticSingleThreadedExecutor of
@@ -130,6 +161,9 @@ class ClosedLoopRun:
         self.processes: dict[str, NodeProcess] = {}
         self._resumed_at: float | None = None
         self._lockstep = bool(parameters.get(SIMULATOR, {}).get('lockstep'))
+        self._wheel_odometry = bool(parameters.get(CONTROLLER, {}).get('publish_odom'))  # no odom to match
+        self._subscribers = subscribers(parameters)
+        self._truth, self._torques = truth_topic(parameters), torques_topic(parameters)
 
     def __enter__(self) -> ClosedLoopRun:
         with self._stack:
@@ -176,9 +210,9 @@ class ClosedLoopRun:
             raise RuntimeError(failure[0])
 
     def _connected(self, node: Node) -> bool:
-        for topic, subscribers in SUBSCRIBERS.items():
+        for topic, names in self._subscribers.items():
             present = {info.node_name for info in node.get_subscriptions_info_by_topic(topic)}
-            if not {name for name in subscribers if name in self.names} <= present:
+            if not {name for name in names if name in self.names} <= present:
                 return False
         return not self._lockstep or self._matched_on_both_sides()
 
@@ -192,25 +226,26 @@ class ClosedLoopRun:
         if PLAYER in self.names and CLOCK_FOUND not in self.player.output():
             return False
         def readers(topic: str) -> int:
-            return sum(name in self.names for name in SUBSCRIBERS['/' + topic.lstrip('/')])
+            return sum(name in self.names for name in self._subscribers[_absolute(topic)])
 
         controller = self.processes[self._process_of(CONTROLLER)] if CONTROLLER in self.names else None
         if controller is not None and not (
-                ODOM_MATCHED.format(1) in controller.output()
-                and OUTPUTS_MATCHED.format(readers(WHEEL_TORQUE_CMD_TOPIC), readers(CONTROLLER_STATE_TOPIC))
+                (self._wheel_odometry or ODOM_MATCHED.format(1) in controller.output())
+                and OUTPUTS_MATCHED.format(readers(self._torques), readers(CONTROLLER_STATE_TOPIC))
                 in controller.output()):
             return False
         if SIMULATOR not in self.names:
             return True
-        needed = ([readers(topic) for topic in (CLOCK_TOPIC, JOINT_STATES_TOPIC, ODOM_TOPIC)]
-                  + [int(CONTROLLER in self.names)] + [readers(topic) for topic in (ENERGY_TOPIC, ROLLING_FORCES_TOPIC)])
+        states = [readers(topic) for topic in (CLOCK_TOPIC, JOINT_STATES_TOPIC, self._truth)]
+        needed = states + [int(CONTROLLER in self.names)] + [readers(ENERGY_TOPIC), readers(ROLLING_FORCES_TOPIC)]
         return peers_matched(self.processes[self._process_of(SIMULATOR)].output(), needed)
 
     def _process_of(self, name: str) -> str:
         return 'suite' if self._one_process else name
 
     def wait_until_connected(self, node: Node, timeout: float = STARTUP_TIMEOUT) -> None:
-        """Wait until every node is subscribed where :data:`SUBSCRIBERS` says (in lockstep: and has matched its peers)."""
+        """Wait until every node is subscribed where :func:`subscribers` says (in lockstep: and has matched
+        its peers)."""
         self._wait(node, lambda: self._connected(node), timeout, 'the nodes to connect')
 
     def resume(self, node: Node) -> None:

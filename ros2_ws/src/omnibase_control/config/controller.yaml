@@ -30,6 +30,14 @@
     cmd_vel_type: auto             # auto | twist | twist_stamped; auto follows the publishers and logs it
     command_frame: base_link       # base_link (chassis velocity, REP 105) | odom (fixed-frame velocity)
     frame_prefix: ''
+    wheel_joints: [wheel_1_joint, wheel_2_joint, wheel_3_joint]  # joint_states names of wheels 1, 2, 3 (after frame_prefix)
+    publish_odom: false            # true: odom (and, with publish_odom_tf, /tf) from the wheels; no odom subscription
+    odom_source: position          # position (wheel angles; velocities if the joint states have none) | velocity
+    publish_odom_tf: false
+    pose_covariance_diagonal: [0.001, 0.001, 0.001, 0.001, 0.001, 0.01]   # of the published odom
+    twist_covariance_diagonal: [0.001, 0.001, 0.001, 0.001, 0.001, 0.01]
+    torque_output: wheel_torque_cmd  # wheel_torque_cmd (stamped) | float64_array (ros2_control effort commands)
+    torque_topic: ''               # empty: wheel_torque_cmd, or effort_controller/commands for float64_array
     cmd_vel_timeout: 0.5           # s; then the reference is zero (braking); older stamped commands are dropped
     joint_state_timeout: 0.25      # s without joint_states: one zero torque command, then no output
     max_joint_rate: 200.0          # rad/s; joint states reporting a faster wheel are refused
@@ -54,3 +62,5 @@
     base_inertia: 0.18
     wheel_inertia: 0.0003
     wheel_friction: 0.0
+    first_wheel_angle: -0.5235987755982988  # rad, wheel 1 from the chassis x axis (the paper: -30 degrees)
+    wheel_axis_directions: [1.0, 1.0, 1.0]  # +1: a positive joint rate drives the chassis counter-clockwise

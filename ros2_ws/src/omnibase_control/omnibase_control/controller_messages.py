@@ -28,6 +28,8 @@ class JointState(NamedTuple):
     stamp_ns: int
     names: tuple[str, ...]
     velocity: tuple[float, ...]
+    position: tuple[float, ...] = ()
+    """Empty when the sender has no positions (joint_state_broadcaster sends them; a driver may not)."""
 
 
 class _Prefix:
@@ -63,14 +65,14 @@ class JointStateBytes:
         self._prefix = _Prefix()
 
     def read(self, data: bytes) -> JointState:
-        """Stamp, names and velocities; CdrError for bytes that are not a whole JointState."""
+        """Stamp, names, velocities and positions; CdrError for bytes that are not a whole JointState."""
         reader = CdrReader(data)
         stamp = reader.stamp_ns()
         names = self._prefix.read(reader, _joint_names)
-        reader.doubles('position')
+        position = reader.doubles('position')
         velocity = reader.doubles('velocity')
         reader.doubles('effort')
-        return JointState(stamp, names, velocity)
+        return JointState(stamp, names, velocity, position)
 
 
 class OdometryBytes:
@@ -101,6 +103,22 @@ class TorqueCommandWriter:
     def pack(self, stamp_ns: int, torque: Sequence[float]) -> bytes:
         """The message stamped ``stamp_ns`` (>= 0) with the three wheel torques (N m)."""
         return self._struct.pack(ENCAPSULATION, *divmod(stamp_ns, _NS), *self._frame, *torque)
+
+
+class ArrayCommandWriter:
+    """std_msgs/Float64MultiArray of the three wheel torques (empty layout), as CDR bytes: what ros2_control's
+    ``effort_controllers/JointGroupEffortController`` takes on ``<name>/commands`` (no stamp)."""
+
+    def __init__(self) -> None:
+        layout = CdrLayout()
+        self._layout = (*layout.count(0), 0)  # layout.dim: no dimensions; layout.data_offset
+        layout.values('I')
+        self._count = layout.count(3)
+        self._struct = layout.values('d', 3).build()
+
+    def pack(self, stamp_ns: int, torque: Sequence[float]) -> bytes:
+        """The array of the three wheel torques (N m); ``stamp_ns`` is not carried (the message has no stamp)."""
+        return self._struct.pack(ENCAPSULATION, *self._layout, *self._count, *torque)
 
 
 class ControllerStateWriter:

@@ -1,8 +1,15 @@
 """The controller node: ``cmd_vel`` to wheel torques through G(q)^T (3) and the PID law of Sec. IV.
 
-Subscribes ``cmd_vel`` (Twist or TwistStamped: ``cmd_vel_type``), ``joint_states`` (Omega_r) and
-``odom`` (the pose, for fixed-frame commands); publishes ``wheel_torque_cmd`` stamped with the time
-of the joint state it answers, and ``controller_state``. The work per period is
+Subscribes ``cmd_vel`` (Twist or TwistStamped: ``cmd_vel_type``), ``joint_states`` (Omega_r, and the
+wheel angles; every joint of the robot in any order, as joint_state_broadcaster sends them),
+``odom`` (the pose, for fixed-frame commands) and ``emergency_stop`` (std_msgs/Bool); publishes
+``wheel_torque_cmd`` stamped with the time of the joint state it answers (or, with ``torque_output:
+float64_array``, a std_msgs/Float64MultiArray in joint order on ``effort_controller/commands``, as
+ros2_control's JointGroupEffortController takes), ``controller_state`` and ``/diagnostics`` (the
+emergency stop). With ``publish_odom`` it publishes ``odom`` itself from the wheels
+(:class:`omnibase_control.wheel_odometry.WheelOdometry`; with ``publish_odom_tf`` also on /tf), takes
+the pose of fixed-frame commands from it instead of subscribing to ``odom``, and offers the
+``reset_odometry`` service (omnibase_msgs/ResetState, twist zero). The work per period is
 :class:`omnibase_control.wheel_controller.WheelController`; when it steps, and with which dt, is
 :class:`omnibase_control.control_timing.ControlTiming`: once per joint state, dt from the state
 stamps; free running, a command that arrives between two states redoes the latest step with it
@@ -13,8 +20,8 @@ stamp of the latest joint state, so that the lockstep loop is deterministic what
 clock. This class only wires them to topics.
 
 joint_states, odom and cmd_vel are read, wheel_torque_cmd and controller_state written, as CDR
-bytes (:mod:`omnibase_control.controller_messages`, :mod:`omnibase_control.twist_messages`). Free running, the stale backlog of joint states
-after this process was stopped is skipped (see ControlTiming).
+bytes (:mod:`omnibase_control.controller_messages`, :mod:`omnibase_control.twist_messages`). Free
+running, the stale backlog of joint states after this process was stopped is skipped (see ControlTiming).
 
 Frames: a TwistStamped whose frame_id is ``odom`` or ``base_link`` (with ``frame_prefix``) is taken
 in that frame; a Twist, or an empty frame_id, in ``command_frame``.
@@ -37,33 +44,46 @@ import time
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, Float64MultiArray
 
-from omnibase_model.trigonometry import Heading
+from omnibase_model.trigonometry import Heading, sin_cos
 from omnibase_msgs.msg import ControllerState, WheelTorqueCommand
-from omnibase_ros.contract import (CHASSIS_FRAME, CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, FIXED_FRAME,
-                                   JOINT_STATES_TOPIC, ODOM_TOPIC, WHEEL_TORQUE_CMD_TOPIC, wheel_joint_names)
+from omnibase_msgs.srv import ResetState
+from omnibase_ros.contract import (CHASSIS_FRAME, CMD_VEL_TOPIC, CONTROLLER_STATE_TOPIC, DIAGNOSTICS_TOPIC,
+                                   EMERGENCY_STOP_TOPIC, FIXED_FRAME, JOINT_STATES_TOPIC, ODOM_TOPIC, TF_TOPIC,
+                                   torque_topic)
 from omnibase_ros.conversions import all_finite
 from omnibase_ros.entry_point import run_node
-from omnibase_ros.parameters import declare_parameters
+from omnibase_ros.odometry_message import OdometryWriter
+from omnibase_ros.parameters import ParameterValueError, declare_parameters
 from omnibase_ros.qos import STREAM_DEPTH
 from omnibase_ros.realtime import prioritize_node_threads
+from omnibase_ros.transforms import TransformMessage
 
 from .control_timing import ControlTiming
-from .controller_messages import ControllerStateWriter, JointStateBytes, OdometryBytes, TorqueCommandWriter
+from .controller_messages import (ArrayCommandWriter, ControllerStateWriter, JointStateBytes, OdometryBytes,
+                                  TorqueCommandWriter)
 from .controller_parameters import (CONTROLLER_PARAMETERS, GAIN_NAMES, LIMIT_NAMES, base_parameters,
-                                    change_problem, command_limits, pid_gains)
+                                    change_problem, command_limits, pid_gains, start_problem)
 from .gain_design import loop_summary
 from .inputs import TWIST, TWIST_STAMPED, JointStateReader, choose_cmd_vel_type, odometry_heading
 from .throttle import Throttle
 from .twist_messages import read_twist, read_twist_stamped
 from .velocity_commands import VelocityCommand
 from .wheel_controller import CommandStatus, ControlStep, WheelController
+from .wheel_odometry import WheelOdometry
+
+try:  # tf2_msgs is not among the PyPI wheels; stock installs have it
+    from tf2_msgs.msg import TFMessage
+except ImportError:
+    TFMessage = None
 
 __all__ = ['ODOM_MATCHED', 'OUTPUTS_MATCHED', 'ControllerNode', 'main']
 
@@ -75,6 +95,7 @@ _TYPES = {TWIST: Twist, TWIST_STAMPED: TwistStamped}
 _FIXED_TYPES = {'twist': TWIST, 'twist_stamped': TWIST_STAMPED}
 _ZERO = (0.0, 0.0, 0.0)
 _SHUTDOWN_GRACE = 0.2  # s, wall: the last zero torque's readers get to take it
+_MAX_ODOMETRY_POSITION = 1e6  # m: the largest x and y reset_odometry takes
 _STATE_DEPTH = 100  # joint_states and odom history: bunched states are each taken; a longer backlog is lost
 ODOM_MATCHED = 'lockstep: {} odom publisher(s) matched'
 """The controller's log line (lockstep) when its count of matched odom publishers changes."""
@@ -89,8 +110,11 @@ class ControllerNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('controller', **kwargs)
         self._values = declare_parameters(self, CONTROLLER_PARAMETERS, self._on_parameters, change_problem)
-        self._throttle = Throttle(self.get_logger().warning, _THROTTLE)
         v = self._values
+        problem = start_problem(v)
+        if problem:
+            raise ParameterValueError(problem)
+        self._throttle = Throttle(self.get_logger().warning, _THROTTLE)
         prefix = v['frame_prefix']
         self._frames = {prefix + CHASSIS_FRAME: CHASSIS_FRAME, prefix + FIXED_FRAME: FIXED_FRAME}
         self._base_frame = prefix + CHASSIS_FRAME
@@ -99,9 +123,10 @@ class ControllerNode(Node):
             anti_windup=v['anti_windup'], derivative_time_constant=v['derivative_time_constant'],
             command_timeout=v['cmd_vel_timeout'], reject_linear_velocity=v['reject_linear_velocity'],
             reject_angular_velocity=v['reject_angular_velocity'], max_joint_rate=v['max_joint_rate'])
-        self._reader = JointStateReader(list(wheel_joint_names(prefix)), v['max_joint_rate'])
+        self._reader = JointStateReader([prefix + name for name in v['wheel_joints']], v['max_joint_rate'])
         self._joint_bytes, self._odom_bytes = JointStateBytes(), OdometryBytes()
-        self._torque_bytes = TorqueCommandWriter(self._base_frame)
+        arrays = v['torque_output'] == 'float64_array'
+        self._torque_bytes = ArrayCommandWriter() if arrays else TorqueCommandWriter(self._base_frame)
         self._state_bytes = ControllerStateWriter(self._base_frame)
         self._lockstep = v['lockstep']
         self._period = 1.0 / v['control_rate']
@@ -111,13 +136,21 @@ class ControllerNode(Node):
             redo=self._redo, stop=self._stop_output, reset=self._reset, repeat=self._repeat,
             missing=self._missing_for, warn=self._warn, info=self.get_logger().info)
 
-        self._torque_pub = self.create_publisher(WheelTorqueCommand, WHEEL_TORQUE_CMD_TOPIC, STREAM_DEPTH)
+        self._torque_pub = self.create_publisher(
+            Float64MultiArray if arrays else WheelTorqueCommand,
+            torque_topic(v['torque_output'], v['torque_topic']), STREAM_DEPTH)
         self._state_pub = self.create_publisher(ControllerState, CONTROLLER_STATE_TOPIC, STREAM_DEPTH)
-        # odom first: an executor takes the ready messages in this order, and the simulator's odom of
-        # an instant goes out before its joint state, so the state's answer finds its pose in hand
-        self._odom_sub = self.create_subscription(Odometry, ODOM_TOPIC, self._on_odom, _STATE_DEPTH, raw=True)
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
+        self._odometry = self._odom_sub = None
+        if v['publish_odom']:
+            self._start_odometry(prefix)
+        else:
+            # odom first: an executor takes the ready messages in this order, and the simulator's odom of
+            # an instant goes out before its joint state, so the state's answer finds its pose in hand
+            self._odom_sub = self.create_subscription(Odometry, ODOM_TOPIC, self._on_odom, _STATE_DEPTH, raw=True)
         self._joint_sub = self.create_subscription(JointState, JOINT_STATES_TOPIC, self._on_joint_state, _STATE_DEPTH,
                                                    raw=True)
+        self.create_subscription(Bool, EMERGENCY_STOP_TOPIC, self._on_emergency_stop, 10)
         self._cmd_topic = self.resolve_topic_name(CMD_VEL_TOPIC)
         self._cmd_sub = None
         self._read_cmd_vel = read_twist_stamped  # of the type subscribed to
@@ -149,14 +182,32 @@ class ControllerNode(Node):
             self.get_logger().info(f'cmd_vel_type auto: the first publisher on {self._cmd_topic} decides '
                                    'between Twist and TwistStamped')
         self._report_loop()
+        self._report_stop()
+
+    def _start_odometry(self, prefix: str) -> None:
+        """publish_odom: the odometry from the wheels, its publisher (and /tf), the reset service."""
+        v = self._values
+        self._odometry = WheelOdometry(base_parameters(v), v['odom_source'] == 'position', v['max_joint_rate'])
+        self._odom_writer = OdometryWriter(prefix + FIXED_FRAME, self._base_frame, v['pose_covariance_diagonal'],
+                                           v['twist_covariance_diagonal'])
+        self._odom_pub = self.create_publisher(Odometry, ODOM_TOPIC, STREAM_DEPTH)
+        self._tf = None
+        if v['publish_odom_tf'] and TFMessage is None:
+            self.get_logger().warning('publish_odom_tf: tf2_msgs is not installed here, so no /tf')
+        elif v['publish_odom_tf']:
+            self._tf = (TransformMessage(prefix + FIXED_FRAME, self._base_frame),
+                        self.create_publisher(TFMessage, TF_TOPIC, STREAM_DEPTH))
+        self.create_service(ResetState, 'reset_odometry', self._on_reset_odometry)
 
     def _start_line(self) -> str:
         v, gains = self._values, self._core.gains
         timing = ('lockstep, one step per joint state' if self._lockstep
                   else f"one step per joint state, dt from their stamps ({v['control_rate']:g} Hz expected)")
+        odometry = f"; odom from the wheel {v['odom_source']}s" if v['publish_odom'] else ''
         return (f"controller running ({timing}); cmd_vel_type {v['cmd_vel_type']}, command_frame "
                 f"{v['command_frame']}; K_P {gains.kp}, K_I {gains.ki}, K_D {gains.kd}; "
-                f"max_wheel_torque {v['max_wheel_torque']:g} N m")
+                f"max_wheel_torque {v['max_wheel_torque']:g} N m; torques as {v['torque_output']} on "
+                f"{self._torque_pub.topic_name}{odometry}")
 
     def _warn(self, key: str | None, message: str) -> None:
         """A warning, at most once per ``_THROTTLE`` s for ``key`` (None: every time)."""
@@ -200,8 +251,8 @@ class ControllerNode(Node):
                            f'({", ".join(types)}); listening to {self._cmd_type} only')
         if self._lockstep:
             self._stamped_publishers()
-            count = self._odom_sub.get_publisher_count()
-            if count != self._odom_publishers:
+            count = self._odom_sub.get_publisher_count() if self._odom_sub is not None else 0
+            if self._odom_sub is not None and count != self._odom_publishers:
                 self._odom_publishers = count
                 self.get_logger().info(ODOM_MATCHED.format(count)
                                        + (': each joint state waits for its odom' if count else ''))
@@ -280,10 +331,76 @@ class ControllerNode(Node):
         try:
             state = self._joint_bytes.read(data)
             rates = self._reader.wheel_rates(state.names, state.velocity)
+            positions = self._reader.wheel_positions(state.names, state.position) if self._odometry else None
         except ValueError as error:
             self._warn('joint_states', f'joint_states ignored: {error}')
             return
+        if self._odometry is not None:
+            self._update_odometry(state.stamp_ns, positions, rates)
         self._timing.on_state(state.stamp_ns, rates, self.get_clock().now().nanoseconds)
+
+    def _update_odometry(self, stamp: int, positions: tuple[float, float, float] | None,
+                         rates: tuple[float, float, float]) -> None:
+        """publish_odom: the odometry at the joint state's stamp, published; its heading for the next step."""
+        odometry = self._odometry
+        if positions is None and odometry.from_positions:
+            odometry.from_positions = False
+            self.get_logger().warning('odom_source position: the joint states carry no positions; the odometry '
+                                      'integrates their velocities instead')
+        problem = odometry.update(stamp, positions or rates, rates)
+        if problem:
+            self._warn('odometry', f'odometry: {problem}')
+            return
+        self._publish_odometry()
+
+    def _publish_odometry(self) -> None:
+        pose = self._odometry.pose
+        self._heading, self._odom_stamp = pose.heading, pose.stamp_ns
+        qz, qw = sin_cos(0.5 * pose.yaw)  # rotation about z by yaw
+        sec, nanosec = divmod(pose.stamp_ns, 1_000_000_000)
+        self._odom_pub.publish(self._odom_writer.pack(sec, nanosec, pose.x, pose.y, qz, qw, *pose.twist))
+        if self._tf is not None:
+            message, publisher = self._tf
+            publisher.publish(message.pack(sec, nanosec, pose.x, pose.y, qz, qw))
+
+    def _on_reset_odometry(self, request: ResetState.Request, response: ResetState.Response) -> ResetState.Response:
+        """Put the odometry at (x, y, yaw); it has no velocity to set, so the twist must be zero."""
+        values = (request.x, request.y, request.yaw)
+        twist = request.twist
+        if not all_finite(values) or max(abs(request.x), abs(request.y)) > _MAX_ODOMETRY_POSITION \
+                or abs(request.yaw) > math.pi:
+            response.success, response.message = False, (f'pose {list(values)}: x and y must be finite within '
+                                                         f'{_MAX_ODOMETRY_POSITION:g} m, |yaw| <= pi')
+        elif any((twist.linear.x, twist.linear.y, twist.linear.z, twist.angular.x, twist.angular.y, twist.angular.z)):
+            response.success, response.message = False, 'the odometry has no velocity to set: leave twist zero'
+        else:
+            self._odometry.reset(*values)
+            self._publish_odometry()
+            response.success = True
+            response.message = f'odometry at x {values[0]:g} m, y {values[1]:g} m, yaw {values[2]:g} rad'
+            self.get_logger().info(response.message)
+        return response
+
+    def _on_emergency_stop(self, msg: Bool) -> None:
+        stopped = self._core.stopped
+        self._core.emergency_stop(bool(msg.data), self._now_ns())
+        if msg.data and not stopped:
+            self.get_logger().warning('emergency stop: braking to rest within the acceleration limits, then zero '
+                                      'torque until released and commanded again')
+        elif not msg.data and stopped:
+            self.get_logger().info('emergency stop released: the next command drives again')
+        self._report_stop()
+
+    def _report_stop(self) -> None:
+        """The emergency stop on /diagnostics: WARN while it holds, OK otherwise."""
+        stopped = self._core.stopped
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if stopped else DiagnosticStatus.OK,
+            name=f'{self.get_fully_qualified_name()}: emergency stop', hardware_id=self._base_frame,
+            message='engaged: braking or holding zero torque until released and commanded' if stopped else 'clear')
+        diagnostics = DiagnosticArray(status=[status])
+        diagnostics.header.stamp = self.get_clock().now().to_msg()
+        self._diagnostics_pub.publish(diagnostics)
 
     def _missing_for(self, stamp: int) -> list[str]:
         """Lockstep: what the answer to the joint state at ``stamp`` still waits for."""
@@ -292,7 +409,8 @@ class ControllerNode(Node):
         if (newest is None or newest < stamp) and self._stamped_publishers():
             missing.append('a cmd_vel stamped at or after it')
         odom_stamp = self._odom_stamp
-        if (odom_stamp is None or odom_stamp < stamp) and self.count_publishers(self._odom_sub.topic_name):
+        if (self._odom_sub is not None and (odom_stamp is None or odom_stamp < stamp)
+                and self.count_publishers(self._odom_sub.topic_name)):
             missing.append('its odom')
         return missing
 
@@ -337,6 +455,8 @@ class ControllerNode(Node):
         self._torque_pub.publish(self._torque_bytes.pack(stamp if stamp is not None else self._now_ns(), _ZERO))
 
     def _report(self, status: CommandStatus) -> None:
+        if (self._status is CommandStatus.EMERGENCY_STOP) != (status is CommandStatus.EMERGENCY_STOP):
+            self._report_stop()  # the stop ended with a fresh command, or began
         if status is CommandStatus.TIMED_OUT and self._status is not CommandStatus.TIMED_OUT:
             self.get_logger().info(f"cmd_vel timed out (older than cmd_vel_timeout = "
                                    f"{self._values['cmd_vel_timeout']:g} s): reference zero, braking")
@@ -363,6 +483,9 @@ class ControllerNode(Node):
         self._core.reject_angular_velocity = v['reject_angular_velocity']
         self._reader.max_rate = v['max_joint_rate']
         self._core.set_max_joint_rate(v['max_joint_rate'])
+        if self._odometry is not None:
+            self._odometry.max_rate = v['max_joint_rate']
+            self._odom_writer.set_covariances(v['pose_covariance_diagonal'], v['twist_covariance_diagonal'])
         self._timing.state_timeout = v['joint_state_timeout']
         self._timing.lockstep_timeout = v['lockstep_timeout']
 

@@ -9,7 +9,8 @@ from collections.abc import Mapping
 from typing import Any
 
 from omnibase_model.pid import MAX_GAINS, PidGains
-from omnibase_ros.contract import CHASSIS_FRAME, FIXED_FRAME
+from omnibase_ros.contract import CHASSIS_FRAME, FIXED_FRAME, TORQUE_INTERFACES, WHEEL_JOINTS
+from omnibase_ros.odometry_parameters import ODOMETRY_PARAMETERS
 from omnibase_ros.parameters import ParameterSpec
 from omnibase_ros.physical_parameters import PHYSICAL_PARAMETERS, base_parameters
 
@@ -18,11 +19,17 @@ from .wheel_controller import MAX_JOINT_RATE
 from .gain_design import gain_problem
 
 __all__ = ['CONTROLLER_PARAMETERS', 'GAIN_NAMES', 'LIMIT_NAMES', 'base_parameters', 'change_problem',
-           'command_limits', 'pid_gains']
+           'command_limits', 'pid_gains', 'start_problem']
 
 LIMIT_NAMES = ('max_linear_velocity', 'max_angular_velocity', 'max_linear_acceleration',
                'max_angular_acceleration', 'max_wheel_speed')
 GAIN_NAMES = ('kp', 'ki', 'kd')
+
+
+def _three_names(names: tuple[str, ...]) -> str | None:
+    if len(names) != 3 or len(set(names)) != 3 or not all(names):
+        return f'needs 3 different joint names (wheels 1, 2, 3), got {list(names)}'
+    return None
 
 
 def _one_or_three(value: list[float]) -> str | None:
@@ -56,6 +63,26 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
                   'a TwistStamped naming odom or base_link is taken in that frame',
                   choices=(CHASSIS_FRAME, FIXED_FRAME)),
     ParameterSpec('frame_prefix', str, '', 'prefix of the frame ids and joint names (multi-robot)', read_only=True),
+    ParameterSpec('wheel_joints', tuple, list(WHEEL_JOINTS),
+                  'the joint_states names of wheels 1, 2, 3 (the order of E), after frame_prefix; joint_states may '
+                  'list other joints too, in any order', check=_three_names, read_only=True),
+    ParameterSpec('publish_odom', bool, False,
+                  'publish odom from the wheels (odom_source) and take the pose of fixed-frame commands from it '
+                  'instead of subscribing to odom', read_only=True),
+    ParameterSpec('odom_source', str, 'position',
+                  'what the odometry integrates: position (wheel angles, exact for a twist constant over a state '
+                  'interval; the velocities where the joint states carry no positions) or velocity',
+                  choices=('position', 'velocity'), read_only=True),
+    ParameterSpec('publish_odom_tf', bool, False,
+                  'with publish_odom, also odom -> base_link on /tf (when tf2_msgs exists)', read_only=True),
+    *ODOMETRY_PARAMETERS,
+    ParameterSpec('torque_output', str, 'wheel_torque_cmd',
+                  'wheel_torque_cmd: omnibase_msgs/WheelTorqueCommand stamped with the state it answers; '
+                  'float64_array: std_msgs/Float64MultiArray in joint order, as ros2_control\'s '
+                  'effort_controllers/JointGroupEffortController takes (no stamp: not with lockstep)',
+                  choices=tuple(TORQUE_INTERFACES), read_only=True),
+    ParameterSpec('torque_topic', str, '', 'topic of the torques; empty: wheel_torque_cmd, or '
+                  'effort_controller/commands for float64_array', read_only=True),
     _positive('cmd_vel_timeout', 0.5, 'a command older than this (s) is replaced by zero and the base brakes; '
               'stamped commands older than this on arrival are dropped', maximum=3600.0),
     _positive('joint_state_timeout', 0.25, 'free running: without joint_states for this long (s) the torque '
@@ -103,6 +130,13 @@ def pid_gains(values: Mapping[str, Any]) -> PidGains:
 def command_limits(values: Mapping[str, Any]) -> CommandLimits:
     """CommandLimits from the limit parameter values."""
     return CommandLimits(**{name: values[name] for name in LIMIT_NAMES})
+
+
+def start_problem(values: Mapping[str, Any]) -> str | None:
+    """Why the start values cannot go together, or None: an array output has no stamp to answer lockstep."""
+    if values['lockstep'] and values['torque_output'] == 'float64_array':
+        return 'torque_output float64_array carries no stamp: lockstep needs wheel_torque_cmd'
+    return None
 
 
 def change_problem(values: Mapping[str, Any]) -> str | None:

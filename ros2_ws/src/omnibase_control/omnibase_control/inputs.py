@@ -48,6 +48,20 @@ class JointStateReader:
                                  else f'joint_states velocity of {name} is {rate!r} (NaN or Inf)')
         return rates
 
+    def wheel_positions(self, names: Sequence[str], position: Sequence[float]) -> tuple[float, float, float] | None:
+        """The wheel angles (rad) of the message whose ``wheel_rates`` were just read, or None when it
+        carries no positions; ValueError for another length or a non-finite angle."""
+        if not position:
+            return None
+        if len(position) != len(names):
+            raise ValueError(f'joint_states has {len(position)} positions for {len(names)} joints')
+        i, j, k = self._indices
+        angles = (position[i], position[j], position[k])
+        for name, angle in zip(self.joint_names, angles):
+            if not math.isfinite(angle):
+                raise ValueError(f'joint_states position of {name} is {angle!r} (NaN or Inf)')
+        return angles
+
     def _index(self, names: tuple[str, ...]) -> tuple[int, ...]:
         missing = [n for n in self.joint_names if n not in names]
         if missing:

@@ -35,6 +35,11 @@ State that cannot be poisoned (each rule applies to both forms):
 - if a step still produces a non-finite value (absurd but finite commands with every limit off),
   the controller resets its state and outputs zero torque for that step, with a fault.
 
+Emergency stop (:meth:`~WheelController.emergency_stop`): the reference goes to zero within the
+acceleration limits whatever the commands say; once the limited command is zero and every wheel
+turns slower than :data:`REST_RATE`, the torque is zero (the PID reset) until released. Releasing
+takes both: the stop ended, then a command stamped after that.
+
 :meth:`~WheelController.step` never raises on data.
 """
 from __future__ import annotations
@@ -63,7 +68,8 @@ from .velocity_commands import CommandBuffer, Refusal, VelocityCommand, command_
 Array = NDArray[np.float64]
 Triple = tuple[float, float, float]
 
-__all__ = ['MAX_DT', 'MAX_JOINT_RATE', 'CommandStatus', 'ControlStep', 'ReferenceWheelController', 'WheelController']
+__all__ = ['MAX_DT', 'MAX_JOINT_RATE', 'REST_RATE', 'CommandStatus', 'ControlStep', 'ReferenceWheelController',
+           'WheelController']
 
 MAX_JOINT_RATE = 1.0e4
 """Default largest wheel rate believed (rad/s): about 100,000 rpm, beyond any wheel motor."""
@@ -71,8 +77,22 @@ MAX_JOINT_RATE = 1.0e4
 MAX_DT = 0.1
 """Default longest step (s) integrated as it is; a longer one is a stall (see the module docstring)."""
 
+REST_RATE = 0.05
+"""Wheel rate (rad/s) below which, on every wheel, an emergency stop has brought the base to rest."""
+
 _ZERO: Triple = (0.0, 0.0, 0.0)
 _NORTH = Heading(1.0, 0.0)
+
+
+class _Stop(NamedTuple):
+    """The emergency stop: engaged, at rest (zero torque), and when it was released (None: it holds)."""
+
+    engaged: bool
+    at_rest: bool
+    released_ns: int | None
+
+
+_NO_STOP = _Stop(False, False, None)
 
 
 class CommandStatus(enum.Enum):
@@ -86,6 +106,8 @@ class CommandStatus(enum.Enum):
     """The latest command is older than ``command_timeout``: zero reference (braking)."""
     NO_POSE = 'no pose'
     """A fixed-frame command but no pose to turn it into wheel rates: zero reference."""
+    EMERGENCY_STOP = 'emergency stop'
+    """Stopped by :meth:`WheelController.emergency_stop`: braking to rest, then zero torque."""
 
 
 class ControlStep(NamedTuple):
@@ -195,6 +217,7 @@ class WheelController:
         self._limiter_frame = CHASSIS_FRAME
         self._previous_v: float | None = None
         self._redo: tuple[object, ArrayLike, float] | None = None  # state before the latest step, its rates and dt
+        self._stop = _NO_STOP
 
     @property
     def gains(self) -> PidGains:
@@ -252,6 +275,19 @@ class WheelController:
         """Forget every command received."""
         self._buffer.clear()
 
+    @property
+    def stopped(self) -> bool:
+        """Whether an emergency stop holds (braking, at rest, or waiting for a command after its release)."""
+        return self._stop.engaged
+
+    def emergency_stop(self, active: bool, now_ns: int) -> None:
+        """Engage the emergency stop (``active``) or release it: the first command stamped after ``now_ns``
+        then ends it (see the module docstring)."""
+        if active:
+            self._stop = _Stop(True, self._stop.engaged and self._stop.at_rest, None)
+        elif self._stop.engaged and self._stop.released_ns is None:
+            self._stop = self._stop._replace(released_ns=now_ns)
+
     def submit(self, command: VelocityCommand, now_ns: int) -> Refusal | None:
         """Keep ``command`` for later steps; return why it is refused instead, if it is.
 
@@ -282,6 +318,11 @@ class WheelController:
     def _target(self, now_ns: int, heading: Heading | None) -> tuple[str, Triple, CommandStatus]:
         """Frame, velocity target (before the limits) and status of the command holding at ``now_ns``."""
         command = self._buffer.latest_at(now_ns)
+        stop = self._stop
+        if stop.engaged:
+            if stop.released_ns is None or command is None or command.stamp_ns <= stop.released_ns:
+                return self._limiter_frame, _ZERO, CommandStatus.EMERGENCY_STOP
+            self._stop = _NO_STOP  # released, and a command came after that
         if command is None:
             return self._limiter_frame, _ZERO, CommandStatus.NONE
         if (now_ns - command.stamp_ns) * 1e-9 > self.command_timeout:
@@ -325,6 +366,8 @@ class WheelController:
             self._pid.forget_previous_sample()
         frame, target, status = self._target(now_ns, heading)
         command, reference, factor = self._reference(frame, target, heading, used_dt)
+        if status is CommandStatus.EMERGENCY_STOP and self._at_rest(measured):
+            return self._zero_step(now_ns, heading, None)
         output = self._pid.update(measured, reference, used_dt)
         v = self._lyapunov(output, measured, heading)
         t1, t2, t3 = output.torque
@@ -350,16 +393,27 @@ class WheelController:
         self._restore(state)
         return self.step(measured_rates, now_ns, heading, dt)
 
+    def _at_rest(self, measured: Triple) -> bool:
+        """Emergency stop: whether the base is (or has come) to rest: the limited command zero and every
+        wheel slower than REST_RATE; the PID is reset when it comes to rest."""
+        if not self._stop.at_rest:
+            w1, w2, w3 = measured
+            if not (self._limited == _ZERO and abs(w1) < REST_RATE and abs(w2) < REST_RATE and abs(w3) < REST_RATE):
+                return False
+            self._stop = self._stop._replace(at_rest=True)
+            self._pid.reset()
+        return True
+
     def _saved_state(self) -> tuple:
-        """What a step changes: the PID state, the limited command and its frame, the previous V."""
-        return self._pid.state, self._limited, self._limiter_frame, self._previous_v
+        """What a step changes: the PID state, the limited command and its frame, the previous V, the stop."""
+        return self._pid.state, self._limited, self._limiter_frame, self._previous_v, self._stop
 
     def _restore(self, state: tuple) -> None:
-        pid, self._limited, self._limiter_frame, self._previous_v = state
+        pid, self._limited, self._limiter_frame, self._previous_v, self._stop = state
         self._pid.restore(pid)
 
-    def _zero_step(self, now_ns: int, heading: Heading | None, fault: str) -> ControlStep:
-        """Zero torque and no reference for this step, with the reason."""
+    def _zero_step(self, now_ns: int, heading: Heading | None, fault: str | None) -> ControlStep:
+        """Zero torque and no reference for this step, with the reason (None: an emergency stop at rest)."""
         status = self._target(now_ns, heading)[2]
         output = PidOutput(_ZERO, _ZERO, _ZERO, _ZERO, (False, False, False))
         v = 0.0 if self._previous_v is None else self._previous_v

@@ -19,8 +19,9 @@ from omnibase_ros.cdr import CdrError  # noqa: E402
 from omnibase_ros.conversions import time_from_ns  # noqa: E402
 
 
-def joint_state_bytes(names, velocity, stamp=1_234_567_890_123, frame='base') -> bytes:
-    msg = JointState(name=names, position=[0.5] * len(names), velocity=velocity, effort=[1.0] * len(names))
+def joint_state_bytes(names, velocity, stamp=1_234_567_890_123, frame='base', position=None, effort=None) -> bytes:
+    msg = JointState(name=names, position=[0.5 + i for i in range(len(names))] if position is None else position,
+                     velocity=velocity, effort=[1.0] * len(names) if effort is None else effort)
     msg.header.stamp, msg.header.frame_id = time_from_ns(stamp), frame
     return serialize_message(msg)
 
@@ -32,9 +33,37 @@ def test_joint_state_reader_reads_what_rclpy_wrote(names) -> None:
     velocity = [0.1 * (i + 1) for i in range(len(names))]
     for stamp in (1_234_567_890_123, 5):  # the second read takes the cached names
         state = reader.read(joint_state_bytes(names, velocity, stamp))
-        assert state == (stamp, tuple(names), tuple(velocity))
+        assert state == (stamp, tuple(names), tuple(velocity), tuple(0.5 + i for i in range(len(names))))
     other = reader.read(joint_state_bytes(['x'] + names, [9.0] + velocity))  # names changed: parsed again
     assert other.names == ('x', *names)
+
+
+def test_joint_states_as_joint_state_broadcaster_sends_them() -> None:
+    """Every joint of a robot in its own order, positions and velocities, efforts empty: the wheel rates and
+    angles of the three named wheels come out in the order of E."""
+    from omnibase_control.inputs import JointStateReader
+    names = ['arm_joint', 'right_wheel', 'caster', 'front_wheel', 'left_wheel']
+    state = JointStateBytes().read(joint_state_bytes(names, [9.0, 3.0, 8.0, 1.0, 2.0], position=[90.0, 30.0, 80.0,
+                                                                                                10.0, 20.0], effort=[]))
+    reader = JointStateReader(['front_wheel', 'left_wheel', 'right_wheel'], 100.0)
+    assert reader.wheel_rates(state.names, state.velocity) == (1.0, 2.0, 3.0)
+    assert reader.wheel_positions(state.names, state.position) == (10.0, 20.0, 30.0)
+    assert reader.wheel_positions(state.names, ()) is None  # a driver without encoders' positions
+    with pytest.raises(ValueError, match='NaN or Inf'):
+        reader.wheel_positions(state.names, [0.0, 0.0, 0.0, float('nan'), 0.0])
+    with pytest.raises(ValueError, match='4 positions for 5 joints'):
+        reader.wheel_positions(state.names, [0.0] * 4)
+
+
+def test_the_array_command_is_rclpys_float64_multi_array() -> None:
+    from std_msgs.msg import Float64MultiArray
+    from omnibase_control.controller_messages import ArrayCommandWriter
+    data = ArrayCommandWriter().pack(123, (0.25, -1.5, 3e-3))
+    expected = serialize_message(Float64MultiArray(data=[0.25, -1.5, 3e-3]))
+    assert len(data) == len(expected) and data[:16] == expected[:16] and data[20:] == expected[20:]  # 16-20: padding
+    message = deserialize_message(data, Float64MultiArray)
+    assert list(message.data) == [0.25, -1.5, 3e-3]
+    assert list(message.layout.dim) == [] and message.layout.data_offset == 0
 
 
 def test_odometry_reader_reads_stamp_and_orientation() -> None:

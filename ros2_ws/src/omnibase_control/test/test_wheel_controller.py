@@ -429,3 +429,57 @@ def test_the_float_form_reads_the_derived_constants() -> None:
     controller = WheelController(params, GAINS)
     assert controller.constants == DerivedConstants.of(params)
     assert not {'_inverse_rows', '_m11', '_m33'} & set(vars(controller))
+
+
+# ------------------------------------------------------------------ emergency stop
+
+def _travelled(samples, params) -> float:
+    """Path length (m) of the base over ``samples`` (fixed-frame positions)."""
+    path = np.array([s.state[:2] for s in samples])
+    return float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
+
+
+def test_emergency_stop_brakes_within_the_acceleration_limits_then_holds_zero_torque(params, default_settings,
+                                                                                     offline, plant) -> None:
+    """From 1 m/s: at rest within v^2 / (2 a_max) (+5 %), zero torque from then on whatever the commands say;
+    releasing alone moves nothing, a command stamped after the release drives again."""
+    controller = WheelController(params, **default_settings)
+    loop = offline(controller, params, plant[0](params))
+    drive = hold('base_link', (1.0, 0.0, 0.0))
+    loop.run(2.0, drive)
+    assert plant[1](params, loop.state)[0] == pytest.approx(1.0, abs=0.01)
+    controller.emergency_stop(True, loop.now_ns)
+    braking = loop.run(1.5, drive)  # the teleop keeps sending 1 m/s
+    a_max = default_settings['limits'].max_linear_acceleration
+    assert _travelled(braking, params) <= 1.0 ** 2 / (2 * a_max) * 1.05
+    at_rest = [s for s in braking if s.step.pid.torque == (0.0, 0.0, 0.0)]
+    assert at_rest and all(s.step.status is CommandStatus.EMERGENCY_STOP for s in braking)
+    first = braking.index(at_rest[0])
+    assert all(s.step.pid.torque == (0.0, 0.0, 0.0) for s in braking[first:])  # holds zero output
+    assert np.max(np.abs(plant[2](params, loop.state))) < 0.05  # wheels at rest
+    controller.emergency_stop(False, loop.now_ns)
+    waiting = loop.run(0.5)  # released, but no fresh command: still stopped
+    assert all(s.step.status is CommandStatus.EMERGENCY_STOP and s.step.pid.torque == (0.0, 0.0, 0.0)
+               for s in waiting)
+    assert _travelled(waiting, params) < 1e-3
+    again = loop.run(2.0, drive)  # commands stamped after the release
+    assert again[-1].step.status is CommandStatus.ACTIVE
+    assert plant[1](params, loop.state)[0] == pytest.approx(1.0, abs=0.01)
+
+
+def test_an_emergency_stop_survives_a_redo_and_a_second_stop(params, default_settings) -> None:
+    controller = WheelController(params, **default_settings)
+    controller.submit(VelocityCommand(0, 'base_link', (0.5, 0.0, 0.0)), 0)
+    controller.step((0.0, 0.0, 0.0), 0, NORTH, 0.005)
+    controller.emergency_stop(True, 1)
+    assert controller.stopped and controller.step((0.0, 0.0, 0.0), 5_000_000, NORTH, 0.005).status is \
+        CommandStatus.EMERGENCY_STOP
+    controller.emergency_stop(False, 6_000_000)
+    controller.emergency_stop(True, 7_000_000)  # engaged again before a fresh command: the release is void
+    controller.submit(VelocityCommand(8_000_000, 'base_link', (0.5, 0.0, 0.0)), 8_000_000)
+    assert controller.step((0.0, 0.0, 0.0), 10_000_000, NORTH, 0.005).status is CommandStatus.EMERGENCY_STOP
+    assert controller.restep(10_000_000, NORTH).status is CommandStatus.EMERGENCY_STOP
+    controller.emergency_stop(False, 11_000_000)
+    controller.submit(VelocityCommand(12_000_000, 'base_link', (0.5, 0.0, 0.0)), 12_000_000)
+    assert controller.step((0.0, 0.0, 0.0), 15_000_000, NORTH, 0.005).status is CommandStatus.ACTIVE
+    assert not controller.stopped

@@ -47,7 +47,7 @@ class BaseParameters:
         alpha_1, angle of wheel 1's position from the chassis x axis (rad), finite; wheels 2
         and 3 sit 120 and 240 degrees further counter-clockwise. Default -30 degrees, the paper's
         layout (E of (1) exactly).
-    wheel_axis_signs : tuple of 3 int
+    wheel_axis_directions : tuple of 3 int
         +1 where a positive joint rate drives wheel i counter-clockwise about the centre (the
         paper's convention), -1 where the joint axis points the other way.
 
@@ -62,21 +62,21 @@ class BaseParameters:
     wheel_inertia: float = 3.0e-4
     wheel_friction: float = 0.0
     first_wheel_angle: float = PAPER_FIRST_WHEEL_ANGLE
-    wheel_axis_signs: tuple[int, int, int] = (1, 1, 1)
+    wheel_axis_directions: tuple[int, int, int] = (1, 1, 1)
 
     def __post_init__(self) -> None:
         angle = self.first_wheel_angle
         if isinstance(angle, bool) or not isinstance(angle, numbers.Real) or not math.isfinite(angle):
             raise ParameterError('first_wheel_angle', angle, 'must be a finite number (rad)')
         object.__setattr__(self, 'first_wheel_angle', float(angle))
-        signs = self.wheel_axis_signs
+        signs = self.wheel_axis_directions
         try:
             entries = tuple(signs)  # type: ignore[arg-type]
         except TypeError:
             entries = ()
         if len(entries) != 3 or any(isinstance(x, bool) or x not in (1, -1) for x in entries):
-            raise ParameterError('wheel_axis_signs', signs, 'must be three entries, each +1 or -1')
-        object.__setattr__(self, 'wheel_axis_signs', tuple(int(x) for x in entries))
+            raise ParameterError('wheel_axis_directions', signs, 'must be three entries, each +1 or -1')
+        object.__setattr__(self, 'wheel_axis_directions', tuple(int(x) for x in entries))
         for name in _PHYSICAL:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, numbers.Real):

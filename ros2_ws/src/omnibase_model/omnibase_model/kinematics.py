@@ -82,7 +82,7 @@ def _direction(angle: float) -> tuple[float, float]:
 def wheel_mounts(params: BaseParameters) -> tuple[WheelMount, WheelMount, WheelMount]:
     """The three wheels' angles alpha_i = alpha_1 + (i - 1) 120 degrees, with their cos, sin and axis sign."""
     mounts = []
-    for i, sign in enumerate(params.wheel_axis_signs):
+    for i, sign in enumerate(params.wheel_axis_directions):
         angle = params.first_wheel_angle + i * _WHEEL_SPACING
         mounts.append(WheelMount(angle, *_direction(angle), sign))
     return mounts[0], mounts[1], mounts[2]

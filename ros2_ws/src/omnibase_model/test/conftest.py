@@ -33,7 +33,7 @@ def random_parameters(rng: np.random.Generator, friction: bool, layout: bool = F
         wheel_inertia=draw(1e-5, 1e-2),
         wheel_friction=draw(1e-3, 0.2) if friction else 0.0,
         **({'first_wheel_angle': float(rng.uniform(-np.pi, np.pi)),
-            'wheel_axis_signs': tuple(int(s) for s in rng.choice([-1, 1], 3))} if layout else {}),
+            'wheel_axis_directions': tuple(int(s) for s in rng.choice([-1, 1], 3))} if layout else {}),
     )
 
 
@@ -83,7 +83,7 @@ def wheel_rates_from_geometry(params: BaseParameters, phi: np.ndarray | float, q
     vx = c * qdot[..., 0] + s * qdot[..., 1]
     vy = -s * qdot[..., 0] + c * qdot[..., 1]
     rates = [sign * (-np.sin(a) * vx + np.cos(a) * vy + params.base_radius * qdot[..., 2]) / params.wheel_radius
-             for a, sign in zip(wheel_angles(params), params.wheel_axis_signs)]
+             for a, sign in zip(wheel_angles(params), params.wheel_axis_directions)]
     return np.stack(rates, axis=-1)
 
 

@@ -38,7 +38,7 @@ def random_state(rng: np.random.Generator, params: BaseParameters) -> list[float
     return [*rng.normal(size=2), rng.uniform(-4, 4), *(M * qdot), *rng.uniform(-3, 3, 3)]
 
 
-@pytest.mark.parametrize('layout', [{}, {'first_wheel_angle': 0.4, 'wheel_axis_signs': (-1, 1, -1)}],
+@pytest.mark.parametrize('layout', [{}, {'first_wheel_angle': 0.4, 'wheel_axis_directions': (-1, 1, -1)}],
                          ids=['paper-layout', 'other-layout'])
 @pytest.mark.parametrize('friction', [0.0, 0.02], ids=['frictionless', 'friction'])
 def test_discrete_passivity(friction: float, layout: dict) -> None:

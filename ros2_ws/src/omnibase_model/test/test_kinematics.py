@@ -51,7 +51,7 @@ def test_det_and_inverse(draw_parameters) -> None:
         params = draw_parameters(rng, False, layout=True)
         r, L = params.wheel_radius, params.base_radius
         E = wheel_matrix(params)
-        sign = np.prod(params.wheel_axis_signs)
+        sign = np.prod(params.wheel_axis_directions)
         assert_allclose(np.linalg.det(E), sign * 3.0 * math.sqrt(3.0) * L / (2.0 * r**3), rtol=1e-12)
         assert_allclose(E.T @ E, np.diag([1.5 / r**2, 1.5 / r**2, 3.0 * L**2 / r**2]), rtol=1e-12,
                         atol=1e-12 / r**2)  # every 120-degree layout: M and C do not change
@@ -129,3 +129,29 @@ def test_default_parameters_are_a_small_base() -> None:
     p = BaseParameters()
     assert 0.02 < p.wheel_radius < p.base_radius < 0.5
     assert p.wheel_friction == 0.0
+
+
+def _omni_wheel_drive_rates(twist: np.ndarray, wheel_offset: float, robot_radius: float,
+                            wheel_radius: float) -> np.ndarray:
+    """ros2_controllers' omni_wheel_drive_controller, as documented (doc/mobile_robot_kinematics.rst) and
+    implemented (compute_and_set_wheel_velocities): wheel i (0-based) at wheel_offset + i 2 pi / n,
+    omega_i = (sin(theta_i) v_x - cos(theta_i) v_y - R omega_z) / r."""
+    vx, vy, wz = twist
+    angles = wheel_offset + 2.0 * np.pi * np.arange(3) / 3
+    return (np.sin(angles) * vx - np.cos(angles) * vy - robot_radius * wz) / wheel_radius
+
+
+def test_omni_wheel_drive_controller_parameters_give_the_same_wheel_rates() -> None:
+    """Its wheel_offset, robot_radius and wheel_radius are first_wheel_angle, base_radius and wheel_radius with
+    every wheel_axis_direction -1 (its positive wheel rate turns the base clockwise): the README's mapping."""
+    rng = np.random.default_rng(9)
+    for _ in range(200):
+        offset, R, r = float(rng.uniform(-np.pi, np.pi)), float(rng.uniform(0.05, 0.5)), float(rng.uniform(0.02, 0.1))
+        params = BaseParameters(wheel_radius=r, base_radius=R, first_wheel_angle=offset,
+                                wheel_axis_directions=(-1, -1, -1))
+        twist = rng.normal(size=3)
+        assert_allclose(chassis_to_wheel_rates(params, twist), _omni_wheel_drive_rates(twist, offset, R, r),
+                        rtol=1e-12, atol=1e-12)
+    paper = BaseParameters()  # the paper's layout is not theirs with any offset: the spin has the other sign
+    assert chassis_to_wheel_rates(paper, [0.0, 0.0, 1.0])[0] > 0 > _omni_wheel_drive_rates(
+        np.array([0.0, 0.0, 1.0]), paper.first_wheel_angle, paper.base_radius, paper.wheel_radius)[0]

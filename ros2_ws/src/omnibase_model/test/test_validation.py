@@ -22,7 +22,7 @@ from omnibase_model import (
     validate_state,
 )
 
-LAYOUT = ('first_wheel_angle', 'wheel_axis_signs')
+LAYOUT = ('first_wheel_angle', 'wheel_axis_directions')
 FIELDS = [field.name for field in dataclasses.fields(BaseParameters) if field.name not in LAYOUT]
 BAD_VALUES = {
     'nan': math.nan,
@@ -51,9 +51,10 @@ def test_parameter_error_names_the_field(field: str, bad: str) -> None:
 
 @pytest.mark.parametrize('field, bad', [
     ('first_wheel_angle', math.nan), ('first_wheel_angle', math.inf), ('first_wheel_angle', True),
-    ('first_wheel_angle', '0.1'), ('first_wheel_angle', None), ('wheel_axis_signs', (1, 1)),
-    ('wheel_axis_signs', (1, 1, 0)), ('wheel_axis_signs', (1, 1, 1.5)), ('wheel_axis_signs', (True, 1, 1)),
-    ('wheel_axis_signs', 'abc'), ('wheel_axis_signs', 1), ('wheel_axis_signs', (1, 1, math.nan))])
+    ('first_wheel_angle', '0.1'), ('first_wheel_angle', None), ('wheel_axis_directions', (1, 1)),
+    ('wheel_axis_directions', (1, 1, 0)), ('wheel_axis_directions', (1, 1, 1.5)),
+    ('wheel_axis_directions', (True, 1, 1)),
+    ('wheel_axis_directions', 'abc'), ('wheel_axis_directions', 1), ('wheel_axis_directions', (1, 1, math.nan))])
 def test_layout_errors_name_the_field(field: str, bad: object) -> None:
     with pytest.raises(ParameterError, match=field) as info:
         BaseParameters(**{field: bad})
@@ -61,8 +62,8 @@ def test_layout_errors_name_the_field(field: str, bad: object) -> None:
 
 
 def test_layout_values_are_kept() -> None:
-    params = BaseParameters(first_wheel_angle=-2.5, wheel_axis_signs=(-1, 1.0, -1))
-    assert (params.first_wheel_angle, params.wheel_axis_signs) == (-2.5, (-1, 1, -1))
+    params = BaseParameters(first_wheel_angle=-2.5, wheel_axis_directions=(-1, 1.0, -1))
+    assert (params.first_wheel_angle, params.wheel_axis_directions) == (-2.5, (-1, 1, -1))
 
 
 def test_from_mapping() -> None:

@@ -8,9 +8,10 @@ take an optional ``frame_prefix`` for several robots in one tf tree.
 from __future__ import annotations
 
 __all__ = ['CHASSIS_FRAME', 'CLOCK_TOPIC', 'CMD_VEL_TOPIC', 'CONTROLLER_STATE_TOPIC', 'DIAGNOSTICS_TOPIC',
-           'DISTURBANCE_TOPIC', 'ENERGY_TOPIC', 'FIXED_FRAME', 'JOINT_STATES_TOPIC', 'ODOM_TOPIC',
-           'ROBOT_DESCRIPTION_TOPIC', 'ROLLING_FORCES_TOPIC', 'STATE_TOPICS', 'TF_TOPIC', 'WHEEL_JOINTS',
-           'WHEEL_TORQUE_CMD_TOPIC', 'wheel_joint_names', 'wheel_link']
+           'DISTURBANCE_TOPIC', 'EFFORT_COMMANDS_TOPIC', 'EMERGENCY_STOP_TOPIC', 'ENERGY_TOPIC', 'FIXED_FRAME',
+           'GROUND_TRUTH_ODOM_TOPIC', 'JOINT_STATES_TOPIC', 'ODOM_TOPIC',
+           'ROBOT_DESCRIPTION_TOPIC', 'ROLLING_FORCES_TOPIC', 'STATE_TOPICS', 'TF_TOPIC', 'TORQUE_INTERFACES',
+           'WHEEL_JOINTS', 'WHEEL_TORQUE_CMD_TOPIC', 'torque_topic', 'wheel_joint_names', 'wheel_link']
 
 CLOCK_TOPIC = '/clock'
 TF_TOPIC = '/tf'
@@ -24,9 +25,25 @@ WHEEL_TORQUE_CMD_TOPIC = 'wheel_torque_cmd'
 CONTROLLER_STATE_TOPIC = 'controller_state'
 DISTURBANCE_TOPIC = 'disturbance'
 ROBOT_DESCRIPTION_TOPIC = 'robot_description'
+GROUND_TRUTH_ODOM_TOPIC = 'ground_truth/odom'
+"""Where bringup puts the simulator's exact odometry when the controller publishes ``odom`` from the wheels."""
+EFFORT_COMMANDS_TOPIC = 'effort_controller/commands'
+"""ros2_control's ``effort_controllers/JointGroupEffortController`` named ``effort_controller``: a
+std_msgs/Float64MultiArray of the wheel torques in joint order."""
+TORQUE_INTERFACES = {'wheel_torque_cmd': WHEEL_TORQUE_CMD_TOPIC, 'float64_array': EFFORT_COMMANDS_TOPIC}
+"""How wheel torques travel (the controller's ``torque_output``, the simulator's ``torque_input``),
+with the default topic of each: omnibase_msgs/WheelTorqueCommand (stamped) or std_msgs/Float64MultiArray."""
+EMERGENCY_STOP_TOPIC = 'emergency_stop'
+"""std_msgs/Bool: true stops the base (the controller brakes to rest and holds zero torque)."""
 
 STATE_TOPICS = (JOINT_STATES_TOPIC, ODOM_TOPIC, ENERGY_TOPIC, ROLLING_FORCES_TOPIC)
 """What the simulator publishes at each state instant (besides ``/clock`` and ``/tf``)."""
+
+
+def torque_topic(interface: str, topic: str) -> str:
+    """The topic of the wheel torques: ``topic``, or the default of ``interface`` (a key of
+    :data:`TORQUE_INTERFACES`) when it is empty."""
+    return topic or TORQUE_INTERFACES[interface]
 
 FIXED_FRAME = 'odom'
 """REP 105's world-fixed frame: the pose, and fixed-frame velocity commands."""

@@ -28,6 +28,7 @@ _TYPES = {
     bool: ParameterType.PARAMETER_BOOL,
     str: ParameterType.PARAMETER_STRING,
     list: ParameterType.PARAMETER_DOUBLE_ARRAY,
+    tuple: ParameterType.PARAMETER_STRING_ARRAY,
 }
 
 
@@ -39,8 +40,9 @@ class ParameterValueError(ValueError):
 class ParameterSpec:
     """One declared parameter.
 
-    ``kind`` is ``float``, ``int``, ``bool``, ``str`` or ``list`` (a list of floats; a scalar is
-    accepted and broadcast by the node).  Numbers must lie in [``minimum``, ``maximum``]
+    ``kind`` is ``float``, ``int``, ``bool``, ``str``, ``list`` (a list of floats; a scalar is
+    accepted and broadcast by the node) or ``tuple`` (strings; the default a non-empty list).
+    Numbers must lie in [``minimum``, ``maximum``]
     (``exclusive_minimum`` makes the lower bound strict).  ``choices`` restricts strings.
     ``read_only`` parameters are fixed after start.  ``check`` adds a node-specific rule returning
     a reason string for a bad value, or None.
@@ -100,6 +102,8 @@ class ParameterSpec:
             items = list(value) if isinstance(value, (list, tuple)) or hasattr(value, 'tolist') else [value]
             if items and all(_is_number(v) for v in items):
                 return [float(v) for v in items]
+        if self.kind is tuple and isinstance(value, (list, tuple)) and all(type(v) is str for v in value):
+            return tuple(value)
         if self.kind in (int, bool, str) and type(value) is self.kind:
             return value
         raise ParameterValueError(f'{self.name}: expected {self.kind.__name__}, got {value!r}')

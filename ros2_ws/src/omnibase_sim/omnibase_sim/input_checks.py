@@ -1,7 +1,8 @@
 """Checks of what arrives from outside, done once at the boundary before anything reaches the state.
 
-Every torque command, disturbance wrench and reset request goes through :func:`validate_torque`,
-:func:`validate_wrench` or :func:`validate_reset`; a value that fails raises
+Every torque command, disturbance wrench and reset request goes through :func:`validate_torque`
+(:func:`validate_effort_array` for a std_msgs/Float64MultiArray), :func:`validate_wrench` or
+:func:`validate_reset`; a value that fails raises
 :class:`omnibase_model.InputError` (a ValueError naming the field) and the node drops the message
 or refuses the request.  Finite but absurd values are refused against the physical bounds of
 :class:`InputBounds` (the node's ``max_*`` parameters); torques beyond the motor limit are clipped.
@@ -16,7 +17,8 @@ from geometry_msgs.msg import Twist, Wrench
 from omnibase_model import InputError
 from omnibase_model.validation import as_vector
 
-__all__ = ['MAX_YAW', 'InputBounds', 'clip_torque', 'validate_reset', 'validate_torque', 'validate_wrench']
+__all__ = ['MAX_YAW', 'InputBounds', 'clip_torque', 'validate_effort_array', 'validate_reset', 'validate_torque',
+           'validate_wrench']
 
 
 class InputBounds(NamedTuple):
@@ -43,6 +45,17 @@ def validate_torque(values: Sequence[float]) -> list[float]:
     if type(values) is tuple and len(values) == 3 and all(type(v) is float and math.isfinite(v) for v in values):
         return list(values)  # what the CDR reader gives, once per command: no numpy
     return as_vector(values, 'torque', 3).tolist()
+
+
+def validate_effort_array(values: Sequence[float]) -> list[float]:
+    """The three wheel torques (N m) of a Float64MultiArray's ``data``, in joint order; InputError naming
+    ``data`` unless exactly 3 entries, all finite."""
+    if len(values) != 3:
+        raise InputError('data', f'needs 3 entries (wheel 1, 2, 3 torques), got {len(values)}')
+    for i, value in enumerate(values):
+        if not math.isfinite(value):
+            raise InputError(f'data[{i}]', f'{value} is not finite')
+    return [float(v) for v in values]
 
 
 def _bounded(name: str, magnitude: float, bound: float, parameter: str, unit: str) -> None:

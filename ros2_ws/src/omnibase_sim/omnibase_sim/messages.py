@@ -1,4 +1,4 @@
-"""The simulator's outgoing messages, serialised from a :class:`~omnibase_sim.simulation.Snapshot`, and its torque command read.
+"""The simulator's outgoing messages, serialised from a :class:`~omnibase_sim.simulation.Snapshot`; its commands read.
 
 Frames follow REP 105 (``odom`` fixed, ``base_link`` chassis, both after ``frame_prefix``).
 Every message is packed here as CDR bytes (:mod:`omnibase_ros.cdr`) and published as such:
@@ -8,16 +8,20 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 from omnibase_model.trigonometry import sin_cos
 from omnibase_ros.cdr import ENCAPSULATION, CdrLayout, CdrReader
 from omnibase_ros.contract import CHASSIS_FRAME, FIXED_FRAME, wheel_joint_names
+from omnibase_ros.odometry_message import OdometryWriter
 from omnibase_ros.transforms import Joint, TransformMessage
 
 from .simulation import Snapshot
 
-__all__ = ['StateMessages', 'StatePayloads', 'clock_bytes', 'covariance_matrix', 'read_torque_command']
+if TYPE_CHECKING:  # the simulator imports the sensor only when its effects are on
+    from .joint_state_sensor import JointReading
+
+__all__ = ['StateMessages', 'StatePayloads', 'clock_bytes', 'read_effort_array', 'read_torque_command']
 
 _CLOCK = CdrLayout().stamp().build()  # rosgraph_msgs/Clock
 _TORQUE = struct.Struct('<3d')  # WheelTorqueCommand.torque: float64[3]
@@ -40,12 +44,25 @@ def read_torque_command(data: bytes) -> tuple[int, tuple[float, float, float]]:
     return stamp, reader.unpack(_TORQUE, 'torque', 8)
 
 
-def covariance_matrix(diagonal: Sequence[float]) -> list[float]:
-    """A row-major 6x6 covariance with ``diagonal`` (6 values) and zeros elsewhere."""
-    matrix = [0.0] * 36
-    for i, value in enumerate(diagonal):
-        matrix[7 * i] = float(value)
-    return matrix
+_DIMENSION = struct.Struct('<2I')  # MultiArrayDimension: uint32 size, uint32 stride (after the label)
+_MIN_DIMENSION = 4 + 1 + 3 + 8  # label length, its NUL, at most 3 bytes of padding, size and stride
+_U32 = struct.Struct('<I')
+
+
+def read_effort_array(data: bytes) -> tuple[float, ...]:
+    """The ``data`` of std_msgs/Float64MultiArray CDR bytes (any layout; ros2_control's
+    JointGroupEffortController reads only the data, too).
+
+    Raises :class:`omnibase_ros.cdr.CdrError` (a ValueError) naming the field for truncated or
+    garbage bytes; the values, whatever their number, are checked by
+    :func:`omnibase_sim.input_checks.validate_effort_array`.
+    """
+    reader = CdrReader(data)
+    for i in range(reader.count('layout.dim', _MIN_DIMENSION)):
+        reader.string(f'layout.dim[{i}].label')
+        reader.unpack(_DIMENSION, f'layout.dim[{i}]', 4)
+    reader.unpack(_U32, 'layout.data_offset', 4)
+    return reader.doubles('data')
 
 
 class StatePayloads(NamedTuple):
@@ -54,7 +71,7 @@ class StatePayloads(NamedTuple):
     odometry: bytes
     """nav_msgs/Odometry."""
     joint_state: bytes
-    """sensor_msgs/JointState."""
+    """sensor_msgs/JointState: the exact wheel angles and rates."""
     energy: bytes
     """omnibase_msgs/EnergyState."""
     rolling_forces: bytes
@@ -70,10 +87,7 @@ class StateMessages:
                  twist_covariance: Sequence[float], wheel_joints: Sequence[Joint] = ()) -> None:
         odom_frame, base_frame = frame_prefix + FIXED_FRAME, frame_prefix + CHASSIS_FRAME
 
-        layout = CdrLayout().stamp()  # nav_msgs/Odometry
-        self._odometry_frames = (*layout.string(odom_frame), *layout.string(base_frame))
-        self._odometry = layout.values('d', 7 + 36 + 6 + 36).build()  # pose, covariance, twist, covariance
-        self.set_covariances(pose_covariance, twist_covariance)
+        self._odometry = OdometryWriter(odom_frame, base_frame, pose_covariance, twist_covariance)
 
         layout = CdrLayout().stamp()  # sensor_msgs/JointState
         joints = wheel_joint_names(frame_prefix)
@@ -98,8 +112,13 @@ class StateMessages:
 
     def set_covariances(self, pose_covariance: Sequence[float], twist_covariance: Sequence[float]) -> None:
         """Diagonals (6 values each) of the odometry pose and twist covariances."""
-        self._pose_covariance = tuple(covariance_matrix(pose_covariance))
-        self._twist_covariance = tuple(covariance_matrix(twist_covariance))
+        self._odometry.set_covariances(pose_covariance, twist_covariance)
+
+    def joint_state(self, reading: JointReading) -> bytes:
+        """sensor_msgs/JointState of ``reading`` (a measured joint state, :mod:`omnibase_sim.joint_state_sensor`)."""
+        return self._joint_state.pack(
+            ENCAPSULATION, *divmod(reading.time_ns, 1_000_000_000), *self._joint_names, 3, *reading.position,
+            3, *reading.velocity, 3, *reading.effort)
 
     def serialize(self, snap: Snapshot, transform: bool = True) -> StatePayloads:
         """The state messages at ``snap`` as CDR bytes; the TFMessage only with ``transform``."""
@@ -110,9 +129,7 @@ class StateMessages:
         vx, vy, wz = seen.twist
         fx, fy, tz = seen.chassis_wrench
         return StatePayloads(
-            odometry=self._odometry.pack(
-                ENCAPSULATION, *stamp, *self._odometry_frames, x, y, 0.0, 0.0, 0.0, qz, qw,
-                *self._pose_covariance, vx, vy, 0.0, 0.0, 0.0, wz, *self._twist_covariance),
+            odometry=self._odometry.pack(*stamp, x, y, qz, qw, vx, vy, wz),
             joint_state=self._joint_state.pack(
                 ENCAPSULATION, *stamp, *self._joint_names, 3, *snap.wheel_angles, 3, *seen.wheel_rates,
                 3, *snap.torque),

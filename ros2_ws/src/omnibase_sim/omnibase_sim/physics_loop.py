@@ -66,7 +66,7 @@ class LoopEvent(enum.Enum):
     STEP_REFUSED = 'step refused'
     """A step would have left the state non-finite or huge: possibly every step."""
     TORQUE_EXPIRED = 'torque expired'
-    """The held torque outlived ``command_timeout``: possibly every command."""
+    """The held torque outlived ``command_timeout`` (zero torque, or the brake): possibly every command."""
 
 
 class _Turns:
@@ -309,8 +309,10 @@ class PhysicsLoop:
             self._log(LoopEvent.STEP_REFUSED, f'physics: {error}; inputs dropped')
             expired = False
         if expired:
+            action = (f'braked (brake_damping = {sim.brake_damping} N m s/rad per wheel)' if sim.braking
+                      else 'zero torque')
             self._log(LoopEvent.TORQUE_EXPIRED,
-                      f'no torque command for more than command_timeout = {sim.command_timeout} s: zero torque')
+                      f'no torque command for more than command_timeout = {sim.command_timeout} s: {action}')
         state_due = sim.steps % self.state_period_steps == 0
         if state_due or sim.steps % self.clock_period_steps == 0:
             self._publish_clock(sim.time_ns)

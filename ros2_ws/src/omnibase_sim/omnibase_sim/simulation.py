@@ -1,4 +1,4 @@
-"""Fixed-step simulation of one base: the model's midpoint integrator with held inputs (no ROS).
+r"""Fixed-step simulation of one base: the model's midpoint integrator with held inputs (no ROS).
 
 Sim time is integer nanoseconds, ``t = steps * 1e9 // physics_rate``: every step adds dt = 1 /
 ``physics_rate`` s (to the nanosecond), whatever the wall clock does.  The input
@@ -7,6 +7,16 @@ until :meth:`Simulation.latch` applies them at the current step, so that the cal
 which step an input takes effect (every step when running free, at control-period boundaries in
 lockstep).
 
+The driver's watchdog (``timeout_action``): while no torque command is held (before the first one,
+after a reset, and once the held one is older than ``command_timeout``) the wheels get zero torque
+(``'coast'``) or are braked (``'brake'``): short-circuit damping, a torque :math:`-c\,\Omega_r` per
+wheel with :math:`c` = ``brake_damping``.  It enters the port-Hamiltonian model as dissipation exactly
+as the axle friction :math:`b` does, so while braking the step and the readout are those of the
+model with friction :math:`b + c` (a second :class:`~omnibase_model.MidpointIntegrator` and
+:class:`~omnibase_model.StateReadout`): the brake's power shows in the dissipated energy and the
+balance of Sec. III-D still closes to round-off; the published torque (``Snapshot.torque``) stays
+the commanded one, zero.  The next command that latches releases the brake.
+
 The inputs are bounded where they arrive (the node's limits), so no step should leave the state
 non-finite or huge; should one do so anyway, :meth:`Simulation.step` keeps the state it had,
 drops the inputs and raises :class:`~omnibase_model.exceptions.StepRefusedError`: sim time goes
@@ -14,8 +24,9 @@ on, and the state can never be poisoned.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 from omnibase_model import BaseParameters, MidpointIntegrator, Observation, StateReadout, validate_state
@@ -24,12 +35,17 @@ from omnibase_model.validation import STATE_BOUND, as_vector
 
 from .input_checks import clip_torque
 
-__all__ = ['NS_PER_S', 'Simulation', 'Snapshot']
+__all__ = ['NS_PER_S', 'TIMEOUT_ACTIONS', 'Simulation', 'Snapshot']
 
 NS_PER_S = 1_000_000_000
 _ZERO = (0.0, 0.0, 0.0)
 _NEVER = 2**63
 _BOUND_SQUARED = STATE_BOUND * STATE_BOUND
+
+TIMEOUT_ACTIONS = ('coast', 'brake')
+"""What the wheels get while no torque command is held: zero torque, or the brake's damping."""
+
+_Models = tuple[Callable[[list[float], list[float]], tuple[float, float]], StateReadout]
 
 
 class Snapshot(NamedTuple):
@@ -66,16 +82,26 @@ class Simulation:
         A torque held longer than this (s of sim time) falls back to zero.
     pose, twist : sequence of 3 floats
         Start pose [x, y, yaw] in odom and chassis velocity eta in base_link.
+    timeout_action : str
+        ``'coast'`` (zero torque) or ``'brake'`` while no command is held (see the module docstring).
+    brake_damping : float
+        c (N m s/rad, > 0), the damping of each braked wheel.
     """
 
     def __init__(self, params: BaseParameters, physics_rate: int, *, torque_limit: float = math.inf,
                  command_timeout: float = 0.1, pose: Sequence[float] = _ZERO,
-                 twist: Sequence[float] = _ZERO) -> None:
+                 twist: Sequence[float] = _ZERO, timeout_action: str = 'coast',
+                 brake_damping: float = 0.05) -> None:
         self.params = params
         self.physics_rate = physics_rate
         self._integrator = MidpointIntegrator(params, 1.0 / physics_rate)
         self._step = self._integrator.step
         self._readout = StateReadout(params)
+        self._driven: _Models = (self._step, self._readout)
+        self._braked: _Models = self._driven
+        self._braking = False
+        self._timeout_action = 'coast'
+        self.brake_damping = brake_damping
         self._torque_limit = torque_limit
         self.steps = 0
         """Physics steps since start; sim time never goes back, not even on reset."""
@@ -85,6 +111,7 @@ class Simulation:
         self._wrench_until_ns: int | None = None
         self.command_timeout = command_timeout
         self.reset(pose, twist)
+        self.timeout_action = timeout_action
 
     @property
     def command_timeout(self) -> float:
@@ -95,6 +122,42 @@ class Simulation:
     def command_timeout(self, seconds: float) -> None:
         self._timeout_ns = round(seconds * NS_PER_S)
         self._schedule()
+
+    @property
+    def timeout_action(self) -> str:
+        """``'coast'`` or ``'brake'``: what the wheels get while no torque command is held."""
+        return self._timeout_action
+
+    @timeout_action.setter
+    def timeout_action(self, action: str) -> None:
+        if action not in TIMEOUT_ACTIONS:
+            raise ValueError(f"timeout_action: {action!r} is not one of {', '.join(TIMEOUT_ACTIONS)}")
+        self._timeout_action = action
+        self._set_braking(action == 'brake' and self._torque_since_ns is None)
+
+    @property
+    def brake_damping(self) -> float:
+        """c (N m s/rad): a braked wheel feels -c Omega_r besides the friction -b Omega_r."""
+        return self._brake_damping
+
+    @brake_damping.setter
+    def brake_damping(self, damping: float) -> None:
+        if not (isinstance(damping, (int, float)) and math.isfinite(damping) and damping > 0.0):
+            raise ValueError(f'brake_damping: {damping!r} is not a finite number > 0')
+        self._brake_damping = float(damping)
+        braked = dataclasses.replace(self.params, wheel_friction=self.params.wheel_friction + self._brake_damping)
+        self._braked = (MidpointIntegrator(braked, 1.0 / self.physics_rate).step, StateReadout(braked))
+        self._set_braking(self._braking)
+
+    @property
+    def braking(self) -> bool:
+        """Whether the brake acts (``timeout_action`` is ``'brake'`` and no torque command is held)."""
+        return self._braking
+
+    def _set_braking(self, braking: bool) -> None:
+        """Step and read out the model with friction b + c (braking) or b."""
+        self._braking = braking
+        self._step, self._readout = self._braked if braking else self._driven
 
     @property
     def steps_since_reset(self) -> int:
@@ -135,6 +198,8 @@ class Simulation:
         self._torque_since_ns = None
         self._wrench_until_ns = None
         self._schedule()
+        if self._timeout_action == 'brake':
+            self._set_braking(True)
         self.supplied_energy = 0.0
         self.dissipated_energy = 0.0
         self._h0 = self._readout.observe(self.state, self._u).hamiltonian  # (19)
@@ -158,6 +223,8 @@ class Simulation:
             self._set_input(self._u[:3], self._pending_torque)
             self._torque_since_ns = now
             self._pending_torque = None
+            if self._braking:
+                self._set_braking(False)
         if self._pending_wrench is not None:
             wrench, duration_ns = self._pending_wrench
             self._set_input(wrench, self._u[3:])
@@ -201,6 +268,8 @@ class Simulation:
         if expired:
             self._set_input(self._u[:3], _ZERO)
             self._torque_since_ns = None
+            if self._timeout_action == 'brake':
+                self._set_braking(True)
         if self._wrench_until_ns is not None and now >= self._wrench_until_ns:
             self._set_input(_ZERO, self._u[3:])
             self._wrench_until_ns = None
@@ -215,6 +284,8 @@ class Simulation:
         self._pending_torque = self._pending_wrench = None
         self._torque_since_ns = self._wrench_until_ns = None
         self._schedule()
+        if self._timeout_action == 'brake':
+            self._set_braking(True)
         raise StepRefusedError(self.time_ns, u)
 
     def snapshot(self) -> Snapshot:

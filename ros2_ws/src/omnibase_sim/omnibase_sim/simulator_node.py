@@ -10,7 +10,27 @@ services, parameter changes and the disturbance subscription run in the executor
 thread and go through the loop's lock.  Torque commands, read as CDR bytes, are taken by the
 physics thread itself once per wake-up (``steps_per_wakeup``) when running free (no executor
 wake-up, no contention for the interpreter lock at the command rate) and delivered by the
-executor in lockstep, where the physics thread sleeps until the awaited one arrives.
+executor in lockstep, where the physics thread sleeps until the awaited one arrives.  They come
+as omnibase_msgs/WheelTorqueCommand on ``wheel_torque_cmd`` (``torque_input: wheel_torque_cmd``, the
+default) or as std_msgs/Float64MultiArray, three entries in joint order, on
+``effort_controller/commands`` (``float64_array``: what ros2_control's
+effort_controllers/JointGroupEffortController takes); ``torque_topic`` names another topic.  An
+array has no stamp, so lockstep refuses it at start.  The ground-truth odometry goes out on
+``odom_topic`` (``odom``; bringup moves it to ``ground_truth/odom`` when the controller publishes
+odom from the wheels).
+
+While no torque command is held (before the first, after a reset, after ``command_timeout``) the
+wheels coast (``command_timeout_action: coast``, zero torque) or are braked (``brake``: a
+short-circuit damping ``-brake_damping * Omega_r`` per wheel, integrated as the axle friction is;
+:class:`omnibase_sim.simulation.Simulation`).
+
+joint_states carries the exact wheel angles and rates unless the simulated driver hardware is on
+(:mod:`omnibase_sim.joint_state_sensor`, every effect off by default): ``encoder_resolution``
+quantises the positions and takes the velocities from their differences, ``joint_state_noise``
+(seeded by ``noise_seed``) adds Gaussian noise to the velocities, ``joint_state_delay`` publishes
+each state later (stamped with its measurement time) and ``joint_state_drop`` loses a fraction of
+them.  Lockstep refuses a delay or drops at start (its protocol needs every state at its time); odom,
+energy, rolling_forces and /tf stay exact and on time.
 
 Inputs take effect at the next physics step (commands running free: at the next wake-up); in
 lockstep at the next control-period boundary, so that the trajectory depends only on the
@@ -28,7 +48,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
@@ -37,8 +57,8 @@ from omnibase_model import BaseParameters, InputError
 from omnibase_msgs.msg import EnergyState, RollingForces, WheelTorqueCommand
 from omnibase_msgs.srv import ResetState, StepSimulation
 from omnibase_ros.contract import (CLOCK_TOPIC, DIAGNOSTICS_TOPIC, DISTURBANCE_TOPIC, ENERGY_TOPIC, FIXED_FRAME,
-                                   JOINT_STATES_TOPIC, ODOM_TOPIC, ROBOT_DESCRIPTION_TOPIC, ROLLING_FORCES_TOPIC,
-                                   TF_TOPIC, WHEEL_TORQUE_CMD_TOPIC)
+                                   JOINT_STATES_TOPIC, ROBOT_DESCRIPTION_TOPIC, ROLLING_FORCES_TOPIC, TF_TOPIC,
+                                   torque_topic)
 from omnibase_ros.entry_point import run_node, shutdown_trigger
 from omnibase_ros.parameters import ParameterValueError, declare_parameters
 from omnibase_ros.polling import NeverExecuted, taken_messages
@@ -53,16 +73,19 @@ from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.publisher import Publisher
 from rosgraph_msgs.msg import Clock as ClockMessage
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
-from .input_checks import InputBounds, validate_reset, validate_torque, validate_wrench
+from .input_checks import InputBounds, validate_effort_array, validate_reset, validate_torque, validate_wrench
 from .description import urdf, wheel_joints
 from .diagnostics import RateWindow
-from .messages import StateMessages, clock_bytes, read_torque_command
+from .messages import StateMessages, clock_bytes, read_effort_array, read_torque_command
 from .physics_loop import LoopEvent, PhysicsLoop
 from .simulation import NS_PER_S, Simulation
-from .simulator_parameters import SIMULATOR_PARAMETERS, rate_conflict
+from .simulator_parameters import SIMULATOR_PARAMETERS, lockstep_conflict, rate_conflict
+
+if TYPE_CHECKING:
+    from .joint_state_sensor import JointStateSensor
 
 try:  # stock installs have tf2_msgs; the PyPI wheels do not
     from tf2_msgs.msg import TFMessage
@@ -112,6 +135,9 @@ class SimulatorNode(Node):
         reason = rate_conflict(p['physics_rate'], p['publish_rate'])
         if reason:
             raise ParameterValueError(f'publish_rate: {reason}')
+        reason = lockstep_conflict(p)
+        if reason:
+            raise ParameterValueError(reason)
         self.add_on_set_parameters_callback(self._check_publish_rate)
         self._physics_rate = p['physics_rate']
         self._bounds = InputBounds(**{name: p[name] for name in InputBounds._fields})
@@ -121,14 +147,23 @@ class SimulatorNode(Node):
         params = BaseParameters.from_mapping({spec.name: p[spec.name] for spec in PHYSICAL_PARAMETERS})
         self._sim = Simulation(params, p['physics_rate'], torque_limit=p['max_wheel_torque'],
                                command_timeout=p['command_timeout'],
-                               pose=(p['initial_x'], p['initial_y'], p['initial_yaw']))
+                               pose=(p['initial_x'], p['initial_y'], p['initial_yaw']),
+                               timeout_action=p['command_timeout_action'], brake_damping=p['brake_damping'])
         self._messages = StateMessages(p['frame_prefix'], p['pose_covariance_diagonal'],
                                        p['twist_covariance_diagonal'],
                                        wheel_joints(params, p['frame_prefix']) if p['publish_wheel_tf'] else ())
+        self._sensor: JointStateSensor | None = None
+        """The simulated driver's joint states; None: the exact ones, at once (the default)."""
+        if any(p[name] for name in ('encoder_resolution', 'joint_state_noise', 'joint_state_delay',
+                                    'joint_state_drop')):
+            from .joint_state_sensor import JointStateSensor  # only then: the default process stays as it was
+            self._sensor = JointStateSensor(p['encoder_resolution'], p['joint_state_noise'],
+                                            round(p['joint_state_delay'] * NS_PER_S), p['joint_state_drop'],
+                                            p['noise_seed'])
         self.exit_code = 0
 
         self._clock_pub = self.create_publisher(ClockMessage, CLOCK_TOPIC, STREAM_DEPTH)
-        self._odom_pub = self.create_publisher(Odometry, ODOM_TOPIC, STREAM_DEPTH)
+        self._odom_pub = self.create_publisher(Odometry, p['odom_topic'], STREAM_DEPTH)
         self._tf_pub = (self.create_publisher(TFMessage, TF_TOPIC, STREAM_DEPTH)
                         if TFMessage is not None and p['publish_tf'] else None)
         self._energy_pub = self.create_publisher(EnergyState, ENERGY_TOPIC, STREAM_DEPTH)
@@ -143,8 +178,11 @@ class SimulatorNode(Node):
         self._send_tf = _raw_send(self._tf_pub) if self._tf_pub is not None else None
         # Running free, the physics thread takes the commands itself at each step; in lockstep the
         # executor delivers them, so that the physics thread can sleep until the awaited one.
+        arrays = p['torque_input'] == 'float64_array'
+        self._on_command = self._on_effort_array if arrays else self._on_torque_command
         self._command_sub = self.create_subscription(
-            WheelTorqueCommand, WHEEL_TORQUE_CMD_TOPIC, self._on_torque_command, 10,
+            Float64MultiArray if arrays else WheelTorqueCommand, torque_topic(p['torque_input'], p['torque_topic']),
+            self._on_command, 10,
             callback_group=None if lockstep else NeverExecuted(), raw=True)
         self.create_subscription(WrenchStamped, DISTURBANCE_TOPIC, self._on_disturbance, 10)
         self.create_service(ResetState, 'reset', self._on_reset)
@@ -171,14 +209,17 @@ class SimulatorNode(Node):
             steps_per_wakeup=p['steps_per_wakeup'], state_period_steps=p['physics_rate'] // p['publish_rate'],
             clock_period_steps=p['clock_period_steps'], lockstep_timeout=p['lockstep_timeout'],
             thread_priority=p['thread_priority'], publish_clock=self._publish_clock,
-            publish_state=self._publish_state, take_commands=self._take_commands, peers_ready=self._peers_ready,
+            publish_state=self._publish_state if self._sensor is None else self._publish_measured_state,
+            take_commands=self._take_commands, peers_ready=self._peers_ready,
             set_priority=set_thread_priority, log=lambda event, text: loggers[event](text),
             on_failure=self._on_physics_failure)
         self._loop.start()
         logger.info(
             f'simulating at {self._physics_rate} Hz, state at {p["publish_rate"]} Hz, real-time factor '
             f'{p["real_time_factor"]}{", lockstep" if lockstep else ""}'
-            f'{", paused" if p["start_paused"] else ""}')
+            f'{", paused" if p["start_paused"] else ""}'
+            f'{f", torques as Float64MultiArray on {self._command_sub.topic_name}" if arrays else ""}'
+            f'{f", joint states {_sensor_summary(self._sensor)}" if self._sensor is not None else ""}')
 
     # --- the physics loop's callbacks (physics thread, or the executor in a step call; lock held) ---
 
@@ -195,6 +236,19 @@ class SimulatorNode(Node):
         self._send_rolling(payloads.rolling_forces)
         self._send_joints(payloads.joint_state)
 
+    def _publish_measured_state(self) -> None:
+        """As :meth:`_publish_state`, but joint_states are those of the simulated driver due now."""
+        snap = self._sim.snapshot()
+        payloads = self._messages.serialize(snap, transform=self._send_tf is not None)
+        self._send_odom(payloads.odometry)
+        if self._send_tf is not None:
+            self._send_tf(payloads.transform)
+        self._send_energy(payloads.energy)
+        self._send_rolling(payloads.rolling_forces)
+        for reading in self._sensor.measure(snap.time_ns, snap.wheel_angles, snap.observed.wheel_rates,
+                                            snap.torque):
+            self._send_joints(self._messages.joint_state(reading))
+
     def _take_commands(self) -> None:
         """Handle the torque commands that arrived, when no executor runs them (running free).
 
@@ -202,7 +256,7 @@ class SimulatorNode(Node):
         lock) out of the 100-1000 Hz command stream.
         """
         for msg, _ in taken_messages(self._command_sub):
-            self._on_torque_command(msg)
+            self._on_command(msg)
 
     def _peers_ready(self) -> bool:
         return bool(self._joint_pub.get_subscription_count() and self._command_sub.get_publisher_count())
@@ -236,6 +290,19 @@ class SimulatorNode(Node):
                 f'wheel torque {torque} clipped to +-max_wheel_torque = {self._sim.torque_limit} N m',
                 throttle_duration_sec=_THROTTLE_S)
 
+    def _on_effort_array(self, data: bytes) -> None:
+        """A std_msgs/Float64MultiArray of the three torques (``torque_input: float64_array``); no stamp."""
+        try:
+            torque = validate_effort_array(read_effort_array(data))
+        except ValueError as error:  # CdrError, InputError
+            self.get_logger().warning(f'dropped {self._command_sub.topic_name}: {error}',
+                                      throttle_duration_sec=_THROTTLE_S)
+            return
+        if self._loop.command(torque, -1):  # never a lockstep answer (refused at start)
+            self.get_logger().warning(
+                f'wheel torque {torque} clipped to +-max_wheel_torque = {self._sim.torque_limit} N m',
+                throttle_duration_sec=_THROTTLE_S)
+
     def _on_disturbance(self, msg: WrenchStamped) -> None:
         if msg.header.frame_id not in ('', self._odom_frame):
             self.get_logger().warning(
@@ -258,7 +325,10 @@ class SimulatorNode(Node):
             self.get_logger().warning(f'refused reset: {error}', throttle_duration_sec=_THROTTLE_S)
             response.success, response.message = False, f'refused: {error}'
             return response
-        self._loop.reset(pose, twist)
+        with self._loop.turn:
+            self._loop.reset(pose, twist)
+            if self._sensor is not None:
+                self._sensor.restart()
         response.success = True
         response.message = f'reset to x={request.x}, y={request.y}, yaw={request.yaw}'
         return response
@@ -314,6 +384,10 @@ class SimulatorNode(Node):
                 self._sim.command_timeout = changes['command_timeout']
             if 'max_wheel_torque' in changes:
                 self._sim.torque_limit = changes['max_wheel_torque']
+            if 'command_timeout_action' in changes:
+                self._sim.timeout_action = changes['command_timeout_action']
+            if 'brake_damping' in changes:
+                self._sim.brake_damping = changes['brake_damping']
             loop.lockstep_timeout = changes.get('lockstep_timeout', loop.lockstep_timeout)
             self._disturbance_duration = changes.get('disturbance_duration', self._disturbance_duration)
             loop.clock_period_steps = changes.get('clock_period_steps', loop.clock_period_steps)
@@ -349,6 +423,15 @@ class SimulatorNode(Node):
             self.get_logger().info(
                 f'stopped at sim time {self._sim.time_ns / NS_PER_S:.3f} s after {self._sim.steps} steps, '
                 f'{pacer.late_steps} of {pacer.paced_steps} paced steps late')
+
+
+def _sensor_summary(sensor: JointStateSensor) -> str:
+    """The simulated driver's effects, for the start-up line."""
+    parts = [f'encoder {sensor.encoder_resolution} counts/rev' if sensor.encoder_resolution else '',
+             f'noise {sensor.noise:g} rad/s' if sensor.noise else '',
+             f'delay {sensor.delay_ns / NS_PER_S:g} s' if sensor.delay_ns else '',
+             f'drop {sensor.drop:g}' if sensor.drop else '']
+    return ', '.join(part for part in parts if part)
 
 
 def main(args: list[str] | None = None) -> int:

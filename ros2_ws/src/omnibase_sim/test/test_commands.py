@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 
@@ -92,3 +93,20 @@ def test_clip_torque() -> None:
     assert clip_torque([3.0, -3.0, 0.5], 1.0) == ([1.0, -1.0, 0.5], True)
     assert clip_torque([1.0, -1.0, 0.5], 1.0) == ([1.0, -1.0, 0.5], False)
     assert clip_torque([1e9, -1e9, 0.0], math.inf) == ([1e9, -1e9, 0.0], False)
+
+
+@pytest.mark.parametrize('values, field', [
+    ((), 'data'), ((0.1, 0.2), 'data'), ((0.1, 0.2, 0.3, 0.4), 'data'),
+    ((math.nan, 0.0, 0.0), 'data[0]'), ((0.0, math.inf, 0.0), 'data[1]'), ((0.0, 0.0, -math.inf), 'data[2]'),
+], ids=['empty', 'two', 'four', 'nan', 'inf', '-inf'])
+def test_bad_effort_arrays_are_refused_naming_the_field(values, field) -> None:
+    from omnibase_sim.input_checks import validate_effort_array
+    with pytest.raises(InputError, match=re.escape(f"'{field}'")):
+        validate_effort_array(values)
+
+
+def test_good_effort_array_comes_back_as_three_floats_and_large_ones_are_clipped_as_torque_commands_are() -> None:
+    from omnibase_sim.input_checks import validate_effort_array
+    assert validate_effort_array((0.5, -1e-9, 3.0)) == [0.5, -1e-9, 3.0]
+    huge = validate_effort_array((1e308, -1e308, 0.0))  # finite: clipped to the motor limit, as a WheelTorqueCommand
+    assert clip_torque(huge, 2.0) == ([2.0, -2.0, 0.0], True)

@@ -131,3 +131,67 @@ def test_torque_command_reader_reads_what_rclpy_wrote(frame) -> None:
     for end in range(len(whole)):  # every truncation is refused
         with pytest.raises(CdrError):
             read_torque_command(whole[:end])
+
+
+def _array(data, dims=()):
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+    msg = Float64MultiArray(data=list(data))
+    msg.layout.dim = [MultiArrayDimension(label=label, size=size, stride=stride) for label, size, stride in dims]
+    msg.layout.data_offset = 7 if dims else 0
+    return msg
+
+
+@pytest.mark.parametrize('data, dims', [
+    ([0.5, -1e-9, 3.0], ()),
+    ([0.5, -1e-9, 3.0], [('wheels', 3, 3)]),
+    ([1.0, 2.0], [('', 2, 2)]),
+    ([], ()),
+    ([1.0, 2.0, 3.0, 4.0, 5.0], [('rows', 1, 5), ('joints with a longer label', 5, 1)]),
+    ([float('nan'), 1e308, -0.0], [('x', 3, 3)]),
+], ids=['bare', 'one-dim', 'two-entries', 'empty', 'two-dims', 'non-finite'])
+def test_effort_array_reader_reads_what_rclpy_wrote(data, dims) -> None:
+    from omnibase_sim.messages import read_effort_array
+    whole = serialize_message(_array(data, dims))
+    values = read_effort_array(whole)
+    assert [v.hex() for v in values] == [float(v).hex() for v in data]
+    for end in range(len(whole)):  # every truncation is refused, but of the alignment Fast CDR puts
+        try:                           # after an empty sequence of doubles (no field of its own)
+            read_effort_array(whole[:end])
+        except CdrError:
+            continue
+        assert not data and end >= len(whole) - 4, end
+
+
+@pytest.mark.parametrize('garbage', [
+    b'', b'\x00\x01', b'\x01\x00\x00\x00' + bytes(16), b'\x00\x01\x00\x00' + b'\xff' * 12,
+    serialize_message(WheelTorqueCommand(torque=[0.1, 0.2, 0.3])),
+], ids=['empty', 'short', 'big-endian', 'huge-count', 'wheel-torque-command'])
+def test_effort_array_reader_and_check_refuse_garbage_naming_the_field(garbage) -> None:
+    from omnibase_sim.input_checks import validate_effort_array
+    from omnibase_sim.messages import read_effort_array
+    with pytest.raises(ValueError, match='data|layout|CDR'):  # CdrError, or InputError naming data
+        validate_effort_array(read_effort_array(garbage))
+
+
+def test_a_wheel_torque_command_read_as_an_array_has_one_entry_and_is_refused() -> None:
+    # Stamp 0 reads as no dims and data_offset 0, the frame id's length 1 as one double: the first torque.
+    from omnibase_model import InputError
+    from omnibase_sim.input_checks import validate_effort_array
+    from omnibase_sim.messages import read_effort_array
+    values = read_effort_array(serialize_message(WheelTorqueCommand(torque=[0.1, 0.2, 0.3])))
+    assert values == (0.1,)
+    with pytest.raises(InputError, match="'data': needs 3 entries"):
+        validate_effort_array(values)
+
+
+def test_measured_joint_states_pack_as_rclpy_and_the_exact_one_as_serialize() -> None:
+    from omnibase_sim.joint_state_sensor import JointReading
+    messages = StateMessages('r1/', POSE_COVARIANCE, TWIST_COVARIANCE)
+    for snap in _snapshots(5):
+        exact = JointReading(snap.time_ns, tuple(snap.wheel_angles), snap.observed.wheel_rates, tuple(snap.torque))
+        assert messages.joint_state(exact) == messages.serialize(snap).joint_state  # byte for byte
+        reading = JointReading(snap.time_ns + 5, (0.5, -0.25, 1e-300), (1.0, -2.0, 3.0), (0.1, 0.2, -0.3))
+        expected = JointState(name=['r1/' + n for n in WHEEL_JOINTS], position=list(reading.position),
+                              velocity=list(reading.velocity), effort=list(reading.effort))
+        _stamp(expected, reading.time_ns)
+        assert deserialize_message(messages.joint_state(reading), JointState) == expected

@@ -425,3 +425,14 @@ def test_an_unexpected_exception_ends_the_thread_through_on_failure_unless_stopp
     h = Harness(on_state=broken_while_stopping)
     h.loop.run()
     assert h.failures == []
+
+
+@pytest.mark.parametrize('action, words', [('coast', 'zero torque'), ('brake', 'braked (brake_damping = 0.2')])
+def test_the_expired_torque_is_logged_with_what_the_watchdog_does(action, words) -> None:
+    h = Harness(start_paused=True)
+    h.sim.command_timeout, h.sim.timeout_action, h.sim.brake_damping = 0.005, action, 0.2
+    h.loop.command(A, 0)
+    assert h.loop.step(20)
+    (event, text), = [(e, t) for e, t in h.events if e is LoopEvent.TORQUE_EXPIRED]
+    assert 'command_timeout = 0.005 s' in text and words in text
+    assert h.sim.braking == (action == 'brake')

@@ -198,3 +198,31 @@ def test_the_step_refuses_exactly_what_within_bound_refuses() -> None:
         assert kept == within_bound(after, supplied, dissipated), state
         refused += not kept
     assert 20 < refused < 480  # both outcomes tested
+
+
+@pytest.mark.parametrize('explicit', [False, True], ids=['unspecified', 'explicit-defaults'])
+def test_with_the_new_parameters_at_their_defaults_the_run_is_the_models_bit_for_bit(explicit) -> None:
+    """Coasting (the default watchdog) is today's zero torque: a run through a command, its expiry and a
+    reset is the model's integrator and readout with friction b alone, step for step, to the bit."""
+    from omnibase_model import StateReadout
+    kwargs = dict(timeout_action='coast', brake_damping=0.05) if explicit else {}
+    sim = Simulation(FRICTION, 1000, command_timeout=0.05, pose=(0.1, 0.2, 0.3), twist=(0.2, -0.1, 0.4), **kwargs)
+    offline, readout = MidpointIntegrator(FRICTION, 1e-3), StateReadout(FRICTION)
+    state, u = list(sim.state), [0.0] * 6
+    assert not sim.braking
+    sim.command([0.1, -0.2, 0.05])
+    sim.latch()
+    u = [0.0, 0.0, 0.0, 0.1, -0.2, 0.05]
+    for k in range(300):
+        if k == 200:
+            sim.reset((0.0, 0.0, 0.0), (0.3, 0.0, 0.0))
+            state = list(sim.state)
+        expired = sim.step()
+        assert expired == (k == 51)  # the step starting at age 51 ms > command_timeout
+        if expired:
+            u = [0.0] * 6
+        energies = offline.step(state, u)
+        assert sim.state == state and not sim.braking
+        snap = sim.snapshot()
+        assert snap.observed == readout.observe(state, u) and snap.torque == u[3:]
+        assert energies[1] == 0.0 or snap.dissipated_energy > 0.0
