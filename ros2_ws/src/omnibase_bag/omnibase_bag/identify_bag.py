@@ -39,6 +39,8 @@ ABSURD = 1e6
 """Recorded magnitudes above this (m, m/s, rad, rad/s, N m) are refused as corrupt."""
 MAX_GEOMETRY = 100.0
 """m: r and L above this are refused (no wheeled base is that large; the arithmetic would be meaningless)."""
+
+
 class Fit(NamedTuple):
     """Recorded chassis twist against the open-loop re-simulation with the estimates."""
 

@@ -14,7 +14,6 @@ _SYMBOLS = {'base_mass': ('m_b', 'kg'), 'base_inertia': ('I_b', 'kg m^2'), 'whee
             'wheel_friction': ('b', 'N m s/rad')}
 
 
-
 def _percent(value: float | None) -> str:
     return '' if value is None else f'{100.0 * value:+.3f} %'
 

@@ -38,6 +38,7 @@ EXECUTABLES = {SIMULATOR: ('omnibase_sim', 'simulator'), CONTROLLER: ('omnibase_
 """Each node's package and executable; the order is that of the last actions at the end of a run:
 the simulator first, so that the recorder sees the last messages, the recorder last."""
 
+
 def subscribers(parameters: Mapping[str, Mapping[str, Any]]) -> dict[str, tuple[str, ...]]:
     """Who must be subscribed to what (fully qualified topic -> node names) before the simulator
     resumes, for the nodes of ``parameters``: the bag then starts at t = 0.

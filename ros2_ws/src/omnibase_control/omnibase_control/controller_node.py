@@ -215,6 +215,7 @@ class ControllerNode(Node):
             self.get_logger().warning(message)
         else:
             self._throttle(key, message)
+
     def _report_loop(self) -> None:
         """Log the closed-loop modes of the gains; warn if the sampled loop is unstable at this rate."""
         summary = loop_summary(self._core.params, self._core.gains, self._period,

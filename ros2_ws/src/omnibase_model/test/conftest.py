@@ -13,6 +13,7 @@ import pytest
 
 from omnibase_model import BaseParameters
 
+
 def wheel_angles(params: BaseParameters) -> np.ndarray:
     """alpha_i = alpha_1 + (i - 1) 120 degrees from the chassis x axis (the paper: -30, 90, 210); wheel i
     drives along the counter-clockwise tangent times its axis sign."""

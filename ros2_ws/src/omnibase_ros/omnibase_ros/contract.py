@@ -45,6 +45,7 @@ def torque_topic(interface: str, topic: str) -> str:
     :data:`TORQUE_INTERFACES`) when it is empty."""
     return topic or TORQUE_INTERFACES[interface]
 
+
 FIXED_FRAME = 'odom'
 """REP 105's world-fixed frame: the pose, and fixed-frame velocity commands."""
 CHASSIS_FRAME = 'base_link'
