@@ -4,7 +4,8 @@ Topics are found by their contract name (last name component) and type, so a bag
 under a namespace is read the same way; ``namespace`` picks one robot when there are several.
 Times are header stamps in seconds (log times for unstamped ``cmd_vel``).  A stamped ``cmd_vel``
 whose frame is the fixed frame (``odom``, after any prefix) is a fixed-frame velocity qdot*; the
-others are chassis-frame velocities eta*.
+others are chassis-frame velocities eta*.  A controller sending its torques as Float64MultiArray
+(unstamped) records no ``wheel_torque_cmd``: its ``controller_state`` torques stand in for them.
 """
 from __future__ import annotations
 
