@@ -16,10 +16,11 @@ launch_ros = pytest.importorskip('launch_ros', reason='launch_ros is not install
 LAUNCH_FILE = INSTALL / 'omnibase_bringup' / 'share' / 'omnibase_bringup' / 'launch' / 'bringup.launch.py'
 
 
-def _nodes(arguments: dict[str, str]) -> list:
+def _nodes(arguments: dict[str, str], argv: tuple[str, ...] = ()) -> list:
+    """The nodes the file yields for ``arguments``; ``argv``: ros2 launch's command line, as it passes it."""
     from launch.launch_description_sources import get_launch_description_from_python_launch_file
     description = get_launch_description_from_python_launch_file(str(LAUNCH_FILE))
-    context = launch.LaunchContext()
+    context = launch.LaunchContext(argv=list(argv))
     context.launch_configurations.update(arguments)
     entities = []
     pending = list(description.entities)
@@ -41,7 +42,7 @@ def test_declares_its_arguments() -> None:
     description = get_launch_description_from_python_launch_file(str(LAUNCH_FILE))
     names = {arg.name for arg in description.get_launch_arguments()}
     assert names == {'namespace', 'use_sim_time', 'params_file', 'record', 'bag', 'live_view',
-                     'robot_state_publisher', 'hardware', 'simulate_hardware'}
+                     'robot_state_publisher', 'hardware', 'simulate_hardware', 'strict_parameters'}
 
 
 def _executables(nodes: list) -> list[tuple[str, str]]:
@@ -164,3 +165,39 @@ def test_hardware_launch_drives_the_simulated_base_behind_the_array_interfaces(t
     assert process.returncode == 0, output[-3000:]
     topics = set(BagReader(bag).topics)
     assert {'/effort_controller/commands', '/ground_truth/odom', '/odom', '/joint_states'} <= topics
+
+
+def test_omnibase_nodes_are_strict_and_only_those_declaring_it_get_the_frame_prefix() -> None:
+    """strict_parameters reaches every omnibase node; a namespace's frame_prefix only the simulator and the
+    controller (the recorder declares none, and strict it would refuse to start)."""
+    nodes = _nodes({'namespace': 'robot1', 'record': 'true'})
+    simulator, controller, recorder = (_parameters(node) for node in nodes)
+    assert all(values['strict_parameters'] is True for values in (simulator, controller, recorder))
+    assert simulator['frame_prefix'] == controller['frame_prefix'] == 'robot1/'
+    assert 'frame_prefix' not in recorder
+    relaxed = _nodes({'strict_parameters': 'false'})
+    assert all(_parameters(node)['strict_parameters'] is False for node in relaxed)
+
+
+def test_an_unknown_launch_argument_is_named_with_the_closest_and_refused_when_strict() -> None:
+    with pytest.raises(ValueError, match="unknown launch argument 'simulat_hardware'; did you mean simulate_hardware"):
+        _nodes({'simulat_hardware': 'true'}, argv=('simulat_hardware:=true',))
+    nodes = _nodes({'simulat_hardware': 'true', 'strict_parameters': 'false'},
+                   argv=('simulat_hardware:=true', 'strict_parameters:=false'))  # a warning, and the launch goes on
+    assert _executables(nodes) == [('omnibase_sim', 'simulator'), ('omnibase_control', 'controller')]
+
+
+def test_a_params_file_section_for_no_launched_node_is_named(tmp_path) -> None:
+    """`/**/simulatr` matches no node: refused with the closest name; `/**/simulator` with hardware:=true too
+    (no simulator runs), and without strictness both are warnings."""
+    typo = tmp_path / 'typo.yaml'
+    typo.write_text('/**/simulatr:\n  ros__parameters:\n    publish_rate: 200\n')
+    with pytest.raises(ValueError, match=r"section '/\*\*/simulatr' applies to no node of this launch "
+                                         r"\(/simulator, /controller\); did you mean simulator\?"):
+        _nodes({'params_file': str(typo)})
+    assert len(_nodes({'params_file': str(typo), 'strict_parameters': 'false'})) == 2
+    base = tmp_path / 'my_base.yaml'
+    base.write_text('/**/simulator:\n  ros__parameters:\n    wheel_radius: 0.05\n')
+    assert len(_nodes({'params_file': str(base)})) == 2  # applies to the simulator
+    with pytest.raises(ValueError, match="applies to no node of this launch"):
+        _nodes({'params_file': str(base), 'hardware': 'true', 'live_view': 'false'})

@@ -7,19 +7,11 @@ tables between two markers, and ``tests/test_readme.py`` checks that it still do
 """
 from __future__ import annotations
 
-import importlib
 import math
 from pathlib import Path
 
+from omnibase_bringup.declarations import DECLARED_PARAMETERS
 from omnibase_ros.parameters import ParameterSpec
-
-NODES = (
-    ('simulator', 'omnibase_sim.simulator_parameters', 'SIMULATOR_PARAMETERS'),
-    ('controller', 'omnibase_control.controller_parameters', 'CONTROLLER_PARAMETERS'),
-    ('scenario_player', 'omnibase_control.scenario_player', 'PLAYER_PARAMETERS'),
-    ('recorder', 'omnibase_bag.recorder_node', 'RECORDER_PARAMETERS'),
-    ('live_view', 'omnibase_bag.live_view', 'LIVE_VIEW_PARAMETERS'),
-)
 
 
 def _number(value: float | None) -> str:
@@ -66,8 +58,7 @@ BEGIN, END = '<!-- parameter tables: begin -->', '<!-- parameter tables: end -->
 
 def readme_section() -> str:
     """The tables of every node, with a heading each, as the README shows them."""
-    return '\n\n'.join(f'#### `{node}`\n\n{table(getattr(importlib.import_module(module), name))}'
-                       for node, module, name in NODES)
+    return '\n\n'.join(f'#### `{node}`\n\n{table(specs)}' for node, specs in DECLARED_PARAMETERS.items())
 
 
 def current_section(text: str) -> str:

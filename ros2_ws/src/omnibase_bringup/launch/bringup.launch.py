@@ -29,6 +29,9 @@ wheel_axis_directions) goes in ``params_file`` under ``controller``.  ``simulate
 adds the simulator behind the same interfaces, with the encoders, noise, delay and watchdog of
 ``config/simulated_hardware.yaml``, its exact odometry on ``ground_truth/odom``, on sim time.
 """
+import difflib
+
+import launch.logging
 import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
@@ -41,6 +44,7 @@ from omnibase_model import BaseParameters
 from omnibase_bringup.hardware import (CONTROLLER_ON_HARDWARE, RECORDER_ON_HARDWARE, SIMULATOR_AS_HARDWARE,
                                        simulated_hardware_file)
 from omnibase_ros.contract import CLOCK_TOPIC
+from omnibase_ros.unknown_parameters import file_section_applies
 from omnibase_ros.physical_parameters import PHYSICAL_PARAMETERS
 from omnibase_sim.description import urdf
 
@@ -51,11 +55,11 @@ def _nodes(context, *args, **kwargs):
     simulated = not hardware or _true(context, 'simulate_hardware')
     use_sim_time = _chosen(context, 'use_sim_time', simulated)
     extra = LaunchConfiguration('params_file').perform(context)
-    common = {'use_sim_time': use_sim_time}
-    remappings = []
-    if namespace:
-        common['frame_prefix'] = namespace + '/'
-        remappings = [(CLOCK_TOPIC, CLOCK_TOPIC.lstrip('/'))]
+    strict = _true(context, 'strict_parameters')
+    _check_arguments(context, strict)
+    common = {'use_sim_time': use_sim_time, 'strict_parameters': strict}
+    prefix = {'frame_prefix': namespace + '/'} if namespace else {}  # of the nodes that declare it
+    remappings = [(CLOCK_TOPIC, CLOCK_TOPIC.lstrip('/'))] if namespace else []
 
     def params(package: str, name: str, wiring: dict | None = None, files: tuple = (),
                last: dict | None = None) -> list:
@@ -65,13 +69,14 @@ def _nodes(context, *args, **kwargs):
 
     simulator_params = params('omnibase_sim', 'simulator', SIMULATOR_AS_HARDWARE if hardware else None,
                               (str(simulated_hardware_file()),) if hardware else (),
-                              {'use_sim_time': False})  # it owns /clock
-    controller_params = params('omnibase_control', 'controller', CONTROLLER_ON_HARDWARE if hardware else None)
+                              {**prefix, 'use_sim_time': False})  # it owns /clock
+    controller_params = params('omnibase_control', 'controller', CONTROLLER_ON_HARDWARE if hardware else None,
+                               last=prefix)
     nodes = []
     if _chosen(context, 'robot_state_publisher', hardware and _installed('robot_state_publisher')):
         files = [entry for entry in (simulator_params if simulated else controller_params) if isinstance(entry, str)]
         description = urdf(_physical_parameters(files, 'simulator' if simulated else 'controller'),
-                           common.get('frame_prefix', ''))
+                           prefix.get('frame_prefix', ''))
         simulator_params.append({'publish_wheel_tf': False})
         nodes.append(Node(package='robot_state_publisher', executable='robot_state_publisher',
                           name='robot_state_publisher', namespace=namespace, remappings=remappings,
@@ -83,8 +88,13 @@ def _nodes(context, *args, **kwargs):
                               namespace=namespace, parameters=[{'port': 8765}], output='screen'))
         else:
             nodes.append(Node(package='omnibase_bag', executable='live_view', name='live_view',
-                              namespace=namespace, remappings=remappings, output='screen'))
+                              namespace=namespace, remappings=remappings,
+                              parameters=[{'strict_parameters': strict}], output='screen'))
     recorder_params = params('omnibase_bag', 'recorder', RECORDER_ON_HARDWARE if hardware else None)
+    record = _chosen(context, 'record', hardware)
+    if extra:  # the nodes that get the user's file
+        _check_file(extra, [f'/{namespace}/{name}'.replace('//', '/') for name, on in (
+            ('simulator', simulated), ('controller', True), ('recorder', record)) if on], strict)
     return [
         *([Node(package='omnibase_sim', executable='simulator', name='simulator', namespace=namespace,
                 parameters=simulator_params, remappings=remappings, output='screen')] if simulated else []),
@@ -92,9 +102,38 @@ def _nodes(context, *args, **kwargs):
              parameters=controller_params, remappings=remappings, output='screen'),
         *([Node(package='omnibase_bag', executable='recorder', name='recorder', namespace=namespace,
                 parameters=recorder_params + [{'output': LaunchConfiguration('bag').perform(context)}],
-                remappings=remappings, output='screen')] if _chosen(context, 'record', hardware) else []),
+                remappings=remappings, output='screen')] if record else []),
         *nodes,
     ]
+
+
+def _check_arguments(context, strict: bool) -> None:
+    """Name each ``name:=value`` of the command line (``ros2 launch``'s, in ``context.argv``) that this file
+    does not declare, with the closest declared names; with ``strict`` refuse to launch.  (Included from
+    another launch file whose own arguments are on the command line: pass ``strict_parameters:=false``.)"""
+    declared = [name for name, _, _ in ARGUMENTS]
+    given = {argument.partition(':=')[0] for argument in context.argv if ':=' in argument}
+    for name in sorted(given - set(declared)):
+        close = difflib.get_close_matches(name, declared, n=3, cutoff=0.6)
+        line = (f"bringup.launch.py: unknown launch argument '{name}'; "
+                + (f"did you mean {' or '.join(close)}?" if close else 'no declared argument is close.'))
+        _report(line, strict)
+
+
+def _report(line: str, strict: bool) -> None:
+    """Refuse to launch (strict) or warn, with the line."""
+    if strict:
+        raise ValueError(line + ' Not launching (strict_parameters).')
+    launch.logging.get_logger('bringup.launch.py').warning(line + ' It is ignored.')
+
+
+def _check_file(path: str, node_names: list, strict: bool) -> None:
+    """Name each section of the user's params file that applies to none of ``node_names`` (fully qualified)."""
+    for key in yaml.safe_load(open(path)) or {}:
+        if not any(file_section_applies(str(key), name) for name in node_names):
+            close = difflib.get_close_matches(str(key).split('/')[-1], [name.split('/')[-1] for name in node_names])
+            _report(f"bringup.launch.py: params_file {path}: section '{key}' applies to no node of this launch "
+                    f"({', '.join(node_names)})" + (f"; did you mean {close[0]}?" if close else ''), strict)
 
 
 def _true(context, name: str) -> bool:
@@ -128,28 +167,28 @@ def _physical_parameters(files: list, node: str) -> BaseParameters:
     return BaseParameters.from_mapping(values)
 
 
+ARGUMENTS = (
+    ('namespace', '', 'namespace of this base'),
+    ('use_sim_time', 'auto', 'controller and recorder follow the simulator clock (auto: where a simulator runs)'),
+    ('params_file', '', 'extra parameter file applied on top of the package defaults'),
+    ('record', 'auto', 'start the MCAP recorder (auto: with hardware:=true)'),
+    ('bag', 'omnibase_bag', 'bag directory to record into'),
+    ('live_view', 'auto', 'Foxglove WebSocket on port 8765 (foxglove_bridge if installed; auto: with hardware:=true)'),
+    ('robot_state_publisher', 'auto', 'wheel frames from robot_state_publisher instead of the simulator '
+                                      '(auto: with hardware:=true where it is installed)'),
+    ('hardware', 'false', 'drive a real base: joint_states in, Float64MultiArray torques out, odometry from the '
+                          'wheels; no simulator'),
+    ('simulate_hardware', 'false', 'with hardware:=true, the simulator behind the same interfaces '
+                                   '(config/simulated_hardware.yaml)'),
+    ('strict_parameters', 'true', "omnibase's nodes refuse to start on a parameter they do not declare, and this "
+                                  'launch on an argument it does not declare (false: warnings)'),
+)
+"""Name, default and description of each launch argument."""
+
+
 def generate_launch_description() -> LaunchDescription:
     return LaunchDescription([
-        DeclareLaunchArgument('namespace', default_value='', description='namespace of this base'),
-        DeclareLaunchArgument('use_sim_time', default_value='auto',
-                              description='controller and recorder follow the simulator clock (auto: where a '
-                                          'simulator runs)'),
-        DeclareLaunchArgument('params_file', default_value='',
-                              description='extra parameter file applied on top of the package defaults'),
-        DeclareLaunchArgument('record', default_value='auto',
-                              description='start the MCAP recorder (auto: with hardware:=true)'),
-        DeclareLaunchArgument('bag', default_value='omnibase_bag', description='bag directory to record into'),
-        DeclareLaunchArgument('live_view', default_value='auto',
-                              description='Foxglove WebSocket on port 8765 (foxglove_bridge if installed; '
-                                          'auto: with hardware:=true)'),
-        DeclareLaunchArgument('robot_state_publisher', default_value='auto',
-                              description='wheel frames from robot_state_publisher instead of the simulator '
-                                          '(auto: with hardware:=true where it is installed)'),
-        DeclareLaunchArgument('hardware', default_value='false',
-                              description='drive a real base: joint_states in, Float64MultiArray torques out, '
-                                          'odometry from the wheels; no simulator'),
-        DeclareLaunchArgument('simulate_hardware', default_value='false',
-                              description='with hardware:=true, the simulator behind the same interfaces '
-                                          '(config/simulated_hardware.yaml)'),
+        *(DeclareLaunchArgument(name, default_value=default, description=description)
+          for name, default, description in ARGUMENTS),
         OpaqueFunction(function=_nodes),
     ])

@@ -30,6 +30,7 @@ from omnibase_ros.contract import (CLOCK_TOPIC, CMD_VEL_TOPIC, CONTROLLER_STATE_
                                    JOINT_STATES_TOPIC, ODOM_TOPIC, ROLLING_FORCES_TOPIC, torque_topic)
 from omnibase_ros.processes import NodeProcess
 from omnibase_ros.spinning import call_until_answered, spin_until
+from omnibase_ros.unknown_parameters import STRICT_PARAMETERS
 from omnibase_sim.simulator_node import peers_matched
 
 SIMULATOR, CONTROLLER, PLAYER, RECORDER = 'simulator', 'controller', 'scenario_player', 'recorder'
@@ -122,7 +123,8 @@ def node_parameters(scenario: Path, bag: Path, rate: int, lockstep: bool = True,
     """The parameters of the four nodes of a run, by node name, ``extra`` on top.
 
     ``rate`` (Hz) is the simulator's publish rate and the player's command rate (in lockstep one
-    control period); the simulator starts paused.
+    control period); the simulator starts paused.  Every node is strict: a parameter it does not
+    declare stops the run at once, so a wrong name here or in ``extra`` cannot go unseen.
     """
     parameters = {
         SIMULATOR: {'lockstep': lockstep, 'publish_rate': rate, 'start_paused': True,
@@ -131,6 +133,8 @@ def node_parameters(scenario: Path, bag: Path, rate: int, lockstep: bool = True,
         PLAYER: {'scenario': str(scenario), 'lockstep': lockstep, 'rate': float(rate)},
         RECORDER: {'output': str(bag), 'use_sim_time': True},
     }
+    for values in parameters.values():
+        values[STRICT_PARAMETERS.name] = True
     for name, values in (extra or {}).items():
         parameters[name].update(values)
     return parameters

@@ -13,6 +13,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from .executor import StaticSingleThreadedExecutor
+from .unknown_parameters import check_parameters
 
 
 SIGNAL_CHECK_PERIOD = 0.2  # s: how often the executor returns to Python, where signals are handled
@@ -112,8 +113,10 @@ def run_nodes(makers: Sequence[Callable[..., Node]], args: Sequence[str] | None 
     (a zero command, a finished bag), then the nodes are destroyed and the context shut down.
     rclpy's own signal handlers would shut the context down before that, so SIGINT and SIGTERM
     raise KeyboardInterrupt here instead; the executor wakes every ``SIGNAL_CHECK_PERIOD`` so that
-    Python sees the signal even on idle nodes.  A ValueError while a node is built (an invalid
-    parameter) is logged as one line and gives exit code 2; otherwise the code is the first
+    Python sees the signal even on idle nodes.  Each node's overrides are checked once it is built
+    (:func:`~omnibase_ros.unknown_parameters.check_parameters`: a warning per unknown name).  A
+    ValueError while a node is built (an invalid parameter, or an unknown one under
+    ``strict_parameters``) is logged as one line and gives exit code 2; otherwise the code is the first
     non-zero ``exit_code`` attribute of the nodes (a failure a node logged itself), else 0.
     """
     context = RunContext()
@@ -132,6 +135,7 @@ def _run(context: Context, makers: Sequence[Callable[[], Node]], args: Sequence[
     try:
         for make_node in makers:
             nodes.append(make_node())
+            check_parameters(nodes[-1], sys.argv if args is None else args)
         _spin(context, nodes, executor(context=context))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
