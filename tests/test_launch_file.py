@@ -201,3 +201,12 @@ def test_a_params_file_section_for_no_launched_node_is_named(tmp_path) -> None:
     assert len(_nodes({'params_file': str(base)})) == 2  # applies to the simulator
     with pytest.raises(ValueError, match="applies to no node of this launch"):
         _nodes({'params_file': str(base), 'hardware': 'true', 'live_view': 'false'})
+
+
+@pytest.mark.slow  # starts the launch service
+def test_a_launch_with_an_unknown_argument_ends_on_one_line() -> None:
+    result = subprocess.run([sys.executable, '-c', _LAUNCH, str(LAUNCH_FILE), 'simulat_hardware:=true'],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 1  # launch's code for an exception in a launch file
+    assert "unknown launch argument 'simulat_hardware'; did you mean simulate_hardware" in result.stdout + result.stderr
+    assert 'Traceback' not in result.stderr + result.stdout
