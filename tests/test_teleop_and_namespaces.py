@@ -79,8 +79,11 @@ def start_base(namespace: str | None = None, lockstep: bool = False) -> tuple[No
     simulator = NodeProcess('omnibase_sim', 'simulator', namespace=namespace, remaps=clock, params={
         **prefix, **mode, **({'start_paused': True, 'publish_rate': 200, 'real_time_factor': 0.0} if lockstep else {})})
     # In lockstep sim time runs as fast as the loop, and the Twists come at wall-clock times: the
-    # command must not time out in sim time between two of them.
-    held = {'cmd_vel_timeout': 30.0} if lockstep else {}
+    # command must not time out in sim time between two of them. Free running, what is under test is
+    # how the messages are read, not the timeout: on a loaded machine (a CI run beside other work, 4
+    # runnable processes on 2 cores) the publishing test process was held for more than the default
+    # 0.5 s three times in one run, and the base braked each time.
+    held = {'cmd_vel_timeout': 30.0 if lockstep else 5.0}
     controller = NodeProcess('omnibase_control', 'controller', params={'use_sim_time': True, **prefix, **mode,
                                                                         **held},
                              namespace=namespace, remaps=clock)
