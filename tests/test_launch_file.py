@@ -182,6 +182,8 @@ def test_omnibase_nodes_are_strict_and_only_those_declaring_it_get_the_frame_pre
 def test_an_unknown_launch_argument_is_named_with_the_closest_and_refused_when_strict() -> None:
     with pytest.raises(ValueError, match="unknown launch argument 'simulat_hardware'; did you mean simulate_hardware"):
         _nodes({'simulat_hardware': 'true'}, argv=('simulat_hardware:=true',))
+    # what ros2 launch adds for --launch-prefix is its own, not a typo
+    assert len(_nodes({}, argv=('launch-prefix:=gdb -ex run', 'launch-prefix-filter:=simulator'))) == 2
     nodes = _nodes({'simulat_hardware': 'true', 'strict_parameters': 'false'},
                    argv=('simulat_hardware:=true', 'strict_parameters:=false'))  # a warning, and the launch goes on
     assert _executables(nodes) == [('omnibase_sim', 'simulator'), ('omnibase_control', 'controller')]

@@ -107,12 +107,16 @@ def _nodes(context, *args, **kwargs):
     ]
 
 
+_LAUNCH_OWN = {'launch-prefix', 'launch-prefix-filter'}
+"""What ros2 launch adds to the arguments itself (for --launch-prefix and --launch-prefix-filter)."""
+
+
 def _check_arguments(context, strict: bool) -> None:
     """Name each ``name:=value`` of the command line (``ros2 launch``'s, in ``context.argv``) that this file
     does not declare, with the closest declared names; with ``strict`` refuse to launch.  (Included from
     another launch file whose own arguments are on the command line: pass ``strict_parameters:=false``.)"""
     declared = [name for name, _, _ in ARGUMENTS]
-    given = {argument.partition(':=')[0] for argument in context.argv if ':=' in argument}
+    given = {argument.partition(':=')[0] for argument in context.argv if ':=' in argument} - _LAUNCH_OWN
     for name in sorted(given - set(declared)):
         close = difflib.get_close_matches(name, declared, n=3, cutoff=0.6)
         line = (f"bringup.launch.py: unknown launch argument '{name}'; "
