@@ -93,7 +93,7 @@ def parser() -> OneLineParser:
     parser.add_argument('--processes', action='store_true',
                         help='run each node in its own process instead of all in one (suite)')
     parser.add_argument('--executor', choices=EXECUTOR_NAMES, default=EXECUTOR_NAMES[0],
-                        help='executor of the one-process suite (default: single)')
+                        help=f'executor of the one-process suite (default: {EXECUTOR_NAMES[0]})')
     parser.add_argument('--timeout', type=_positive_seconds, default=300.0, help='wall seconds before giving up')
     return parser
 
